@@ -1,0 +1,217 @@
+"""Denavit–Hartenberg tables (standard and modified/Craig) and the DH robot TOML file."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .errors import ModelError
+from .model import Joint, LinkInertia, Limits, Robot
+
+try:  # Python >= 3.11
+    import tomllib
+except ModuleNotFoundError:  # pragma: no cover
+    import tomli as tomllib
+
+CONVENTIONS = ("standard", "modified")
+ANGLE_UNITS = ("deg", "rad")
+
+
+def rot_x(a: float) -> np.ndarray:
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[1, 0, 0, 0], [0, c, -s, 0], [0, s, c, 0], [0, 0, 0, 1.0]])
+
+
+def rot_z(a: float) -> np.ndarray:
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, -s, 0, 0], [s, c, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1.0]])
+
+
+def trans(x: float = 0.0, y: float = 0.0, z: float = 0.0) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, 3] = (x, y, z)
+    return T
+
+
+@dataclass(frozen=True)
+class DHJoint:
+    """One DH row, SI units. Revolute: θ = q + offset; prismatic: θ = offset, d = d + q.
+
+    Standard (distal): A = Rz(θ) Tz(d) Tx(a) Rx(α). Modified (Craig): A = Rx(α) Tx(a) Rz(θ) Tz(d),
+    with α and a those of the previous axis. ``com``/``inertia`` are in the link's DH frame {i}.
+    """
+
+    d: float
+    a: float
+    alpha: float
+    offset: float = 0.0
+    kind: str = "revolute"
+    q_min: float = -math.pi
+    q_max: float = math.pi
+    v_max: float = math.inf
+    tau_max: float = math.inf
+    a_max: float = math.inf
+    j_max: float = math.inf
+    mass: float = 0.0
+    com: Any = field(default=(0.0, 0.0, 0.0))
+    inertia: Any = field(default=((0.0, 0, 0), (0, 0.0, 0), (0, 0, 0.0)))
+    name: str = ""
+
+    def split(self, convention: str) -> tuple[np.ndarray, np.ndarray]:
+        """(pre, post): A(q) = pre · motion(q) · post (motion about/along z)."""
+        if convention == "standard":
+            if self.kind == "revolute":
+                return rot_z(self.offset), trans(z=self.d) @ trans(x=self.a) @ rot_x(self.alpha)
+            return rot_z(self.offset) @ trans(z=self.d), trans(x=self.a) @ rot_x(self.alpha)
+        pre = rot_x(self.alpha) @ trans(x=self.a) @ rot_z(self.offset) @ trans(z=self.d)
+        return pre, np.eye(4)
+
+
+def robot_from_dh(
+    name: str,
+    joints: Sequence[DHJoint | Mapping[str, Any]],
+    convention: str = "standard",
+    gravity: Sequence[float] = (0.0, 0.0, -9.81),
+    base: Any = None,
+    tool: Any = None,
+    source: dict | None = None,
+) -> Robot:
+    """A :class:`Robot` from a DH table (SI units: m, rad)."""
+    if convention not in CONVENTIONS:
+        raise ModelError(f"convention: {convention!r} is not known; valid: {CONVENTIONS}")
+    rows = [j if isinstance(j, DHJoint) else DHJoint(**j) for j in joints]
+    if not rows:
+        raise ModelError(f"robot {name!r}: the DH table has no joints")
+    base = np.eye(4) if base is None else np.asarray(base, float)
+    tool = np.eye(4) if tool is None else np.asarray(tool, float)
+    chain, links = [], []
+    post_prev = np.eye(4)
+    for i, r in enumerate(rows):
+        jname = r.name or f"joint{i + 1}"
+        pre, post = r.split(convention)
+        chain.append(Joint(jname, r.kind, post_prev @ pre, np.array([0.0, 0.0, 1.0])))
+        li = LinkInertia(r.mass, r.com, r.inertia, name=f"link{i + 1}")
+        links.append(li.transformed(post))  # DH frame {i} = body frame · post
+        post_prev = post
+    names = tuple(j.name for j in chain)
+    lim = Limits(
+        *(np.array([getattr(r, f) for r in rows], float) for f in ("q_min", "q_max", "v_max")),
+        np.array([r.tau_max for r in rows], float),
+        np.array([r.a_max for r in rows], float),
+        np.array([r.j_max for r in rows], float),
+        names=names,
+    )
+    return Robot(
+        name=name,
+        joints=tuple(chain),
+        links=tuple(links),
+        limits=lim,
+        gravity=np.asarray(gravity, float),
+        base=base,
+        tool=post_prev @ tool,
+        source=source or {"kind": "dh"},
+        dh=tuple(rows),
+        dh_convention=convention,
+    )
+
+
+TOP_KEYS = {"name", "convention", "angle_unit", "gravity", "base", "tool", "joints"}
+JOINT_KEYS = {
+    "name", "type", "d", "a", "alpha", "offset", "q_min", "q_max", "v_max", "tau_max",
+    "a_max", "j_max", "mass", "com", "inertia",
+}  # fmt: skip
+JOINT_REQUIRED = ("d", "a", "alpha", "q_min", "q_max", "v_max", "tau_max")
+ANGLE_KEYS = ("alpha", "offset")
+
+
+def _unknown(keys, valid, where: str) -> None:
+    bad = sorted(set(keys) - set(valid))
+    if bad:
+        raise ModelError(f"{where}: unknown key(s) {bad}; valid keys: {sorted(valid)}")
+
+
+def _num(value: Any, where: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ModelError(f"{where}: expected a number, got {value!r}")
+    return float(value)
+
+
+def robot_from_toml_dict(data: Mapping[str, Any], where: str = "robot file") -> Robot:
+    """Build a robot from the parsed DH TOML (schema in api.md)."""
+    _unknown(data.keys(), TOP_KEYS, where)
+    for key in ("name", "joints"):
+        if key not in data:
+            raise ModelError(f"{where}: missing key {key!r}; valid keys: {sorted(TOP_KEYS)}")
+    unit = data.get("angle_unit", "rad")
+    if unit not in ANGLE_UNITS:
+        raise ModelError(f"{where}: angle_unit {unit!r} is not known; valid: {ANGLE_UNITS}")
+    k = math.pi / 180 if unit == "deg" else 1.0
+    rows = []
+    joints = data["joints"]
+    if not isinstance(joints, list) or not joints:
+        raise ModelError(f"{where}: 'joints' must be a non-empty array of tables ([[joints]])")
+    for i, j in enumerate(joints):
+        jw = f"{where}: joints[{i}]"
+        if not isinstance(j, Mapping):
+            raise ModelError(f"{jw}: expected a table, got {j!r}")
+        _unknown(j.keys(), JOINT_KEYS, jw)
+        for key in JOINT_REQUIRED:
+            if key not in j:
+                raise ModelError(f"{jw}: missing key {key!r}; required: {list(JOINT_REQUIRED)}")
+        kind = j.get("type", "revolute")
+        if kind not in ("revolute", "prismatic"):
+            raise ModelError(f"{jw}.type: {kind!r} is not valid; valid: revolute, prismatic")
+        kq = k if kind == "revolute" else 1.0  # prismatic positions/speeds are metres
+        vals = {key: _num(j[key], f"{jw}.{key}") for key in j if key not in ("name", "type")
+                and key not in ("com", "inertia")}  # fmt: skip
+        for key in ANGLE_KEYS:
+            if key in vals:
+                vals[key] *= k
+        for key in ("q_min", "q_max", "v_max", "a_max", "j_max"):
+            if key in vals:
+                vals[key] *= kq
+        rows.append(
+            DHJoint(
+                kind=kind,
+                name=str(j.get("name", "")),
+                com=j.get("com", (0.0, 0.0, 0.0)),
+                inertia=j.get("inertia", np.zeros((3, 3))),
+                **vals,
+            )
+        )
+    return robot_from_dh(
+        str(data["name"]),
+        rows,
+        convention=data.get("convention", "standard"),
+        gravity=data.get("gravity", (0.0, 0.0, -9.81)),
+        base=data.get("base"),
+        tool=data.get("tool"),
+        source={"kind": "dh"},
+    )
+
+
+def load_dh_toml(path: str | Path) -> Robot:
+    """Read a DH robot TOML file (see api.md)."""
+    p = Path(path)
+    try:
+        text = p.read_text()
+    except OSError as e:
+        raise ModelError(f"robot file {str(p)!r}: cannot read ({e.strerror})") from e
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        raise ModelError(f"robot file {str(p)!r}: TOML syntax error: {e}") from e
+    robot = robot_from_toml_dict(data, where=f"robot file {p.name!r}")
+    robot.source.update(path=str(p.resolve()), sha256=_sha(text))
+    return robot
+
+
+def _sha(text: str) -> str:
+    import hashlib
+
+    return hashlib.sha256(text.encode()).hexdigest()

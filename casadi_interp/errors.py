@@ -1,0 +1,44 @@
+"""Exception hierarchy: every error the library raises derives from CasadiInterpError."""
+
+from __future__ import annotations
+
+from typing import Any
+
+
+class CasadiInterpError(Exception):
+    """Root of all casadi_interp errors."""
+
+
+class InputError(CasadiInterpError, ValueError):
+    """A value passed at the public boundary has the wrong shape, type or range."""
+
+
+class ModelError(CasadiInterpError, ValueError):
+    """A robot description (DH table, TOML file, URDF) is malformed or inconsistent."""
+
+
+class TargetError(CasadiInterpError, ValueError):
+    """A task-space target is malformed or provably out of reach."""
+
+
+class SolverError(CasadiInterpError):
+    """An unknown solver, or a backend failure that is not a planning outcome."""
+
+
+class PlanningError(CasadiInterpError):
+    """Planning ended without a trajectory that reaches the target within every limit.
+
+    The failed result is kept on ``.result`` (status, violations, controls, solver stats).
+    """
+
+    def __init__(self, message: str, result: Any = None):
+        super().__init__(message)
+        self.result = result
+
+
+class InfeasibleError(PlanningError):
+    """The problem cannot be solved as posed (e.g. the duration is too short)."""
+
+
+class CodegenError(CasadiInterpError):
+    """C code generation, compilation or loading failed."""
