@@ -188,9 +188,7 @@ def block_diagonal(order: int, dof: int, dt: float) -> tuple[np.ndarray, np.ndar
     return np.kron(eye, a_mat), np.kron(eye, b_vec.reshape(n, 1))
 
 
-def lifted_maps(
-    order: int, dof: int, intervals: int, dt: float
-) -> tuple[np.ndarray, np.ndarray]:
+def lifted_maps(order: int, dof: int, intervals: int, dt: float) -> tuple[np.ndarray, np.ndarray]:
     """Lifted (batch) dynamics ``[X_1; ...; X_k] = Mcal X_0 + Ncal [U_0; ...; U_{k-1}]``, eqs. 9-11.
 
     ``Mcal = [AA; AA^2; ...; AA^k]`` (eq. 10) and ``Ncal`` is lower block-triangular with block
