@@ -12,7 +12,15 @@ from .errors import (
     TargetError,
 )
 from .model import Joint, Limits, LinkInertia, Robot
+from .planner import Planner, PlanResult, plan
+from .problem import Problem, ProblemSpec
+from .results import load_result
 from .robots import list_robots, load_robot
+from .solvers import list_solvers
+from .target import Target, paper_target
+from .trajectory import Trajectory
+from .urdf import load_urdf
+from .verify import Violation
 
 __version__ = "0.1.0"
 
@@ -30,7 +38,19 @@ __all__ = [
     "Robot",
     "SolverError",
     "TargetError",
+    "PlanResult",
+    "Planner",
+    "Problem",
+    "ProblemSpec",
+    "Target",
+    "Trajectory",
+    "Violation",
     "list_robots",
+    "list_solvers",
+    "load_result",
+    "load_urdf",
+    "paper_target",
+    "plan",
     "load_dh_toml",
     "load_robot",
     "robot_from_dh",

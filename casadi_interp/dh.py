@@ -4,14 +4,14 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from .errors import ModelError
-from .model import Joint, LinkInertia, Limits, Robot
+from .model import Joint, Limits, LinkInertia, Robot, _as_array
 
 try:  # Python >= 3.11
     import tomllib
@@ -72,6 +72,19 @@ class DHJoint:
         return pre, np.eye(4)
 
 
+def _dh_row(j: DHJoint | Mapping[str, Any], i: int) -> DHJoint:
+    if isinstance(j, DHJoint):
+        return j
+    valid = [f.name for f in fields(DHJoint)]
+    if not isinstance(j, Mapping):
+        raise ModelError(f"joints[{i}]: expected a DHJoint or a mapping, got {j!r}")
+    _unknown(j.keys(), valid, f"joints[{i}]")
+    missing = [k for k in ("d", "a", "alpha") if k not in j]
+    if missing:
+        raise ModelError(f"joints[{i}]: missing key(s) {missing}; valid keys: {sorted(valid)}")
+    return DHJoint(**j)
+
+
 def robot_from_dh(
     name: str,
     joints: Sequence[DHJoint | Mapping[str, Any]],
@@ -84,15 +97,23 @@ def robot_from_dh(
     """A :class:`Robot` from a DH table (SI units: m, rad)."""
     if convention not in CONVENTIONS:
         raise ModelError(f"convention: {convention!r} is not known; valid: {CONVENTIONS}")
-    rows = [j if isinstance(j, DHJoint) else DHJoint(**j) for j in joints]
+    rows = [_dh_row(j, i) for i, j in enumerate(joints)]
     if not rows:
         raise ModelError(f"robot {name!r}: the DH table has no joints")
-    base = np.eye(4) if base is None else np.asarray(base, float)
-    tool = np.eye(4) if tool is None else np.asarray(tool, float)
+    base = np.eye(4) if base is None else _as_array(base, (4, 4), "base")
+    tool = np.eye(4) if tool is None else _as_array(tool, (4, 4), "tool")
     chain, links = [], []
     post_prev = np.eye(4)
     for i, r in enumerate(rows):
         jname = r.name or f"joint{i + 1}"
+        for key in ("d", "a", "alpha", "offset"):
+            v = getattr(r, key)
+            if (
+                isinstance(v, bool)
+                or not isinstance(v, (int, float, np.number))
+                or not (math.isfinite(v))
+            ):
+                raise ModelError(f"joints[{i}] ({jname!r}): {key} = {v!r} must be a finite number")
         pre, post = r.split(convention)
         chain.append(Joint(jname, r.kind, post_prev @ pre, np.array([0.0, 0.0, 1.0])))
         li = LinkInertia(r.mass, r.com, r.inertia, name=f"link{i + 1}")
@@ -150,6 +171,10 @@ def robot_from_toml_dict(data: Mapping[str, Any], where: str = "robot file") -> 
     unit = data.get("angle_unit", "rad")
     if unit not in ANGLE_UNITS:
         raise ModelError(f"{where}: angle_unit {unit!r} is not known; valid: {ANGLE_UNITS}")
+    if data.get("convention", "standard") not in CONVENTIONS:
+        raise ModelError(
+            f"{where}: convention {data['convention']!r} is not known; valid: {CONVENTIONS}"
+        )
     k = math.pi / 180 if unit == "deg" else 1.0
     rows = []
     joints = data["joints"]

@@ -69,7 +69,11 @@ def energies(robot: Robot, q, qd):
         dR = ca.jtimes(ca.vec(R), q, qd).reshape((3, 3))
         Wb = ca.mtimes(R.T, dR)  # [ω]x in body axes
         wb = ca.vertcat(Wb[2, 1], Wb[0, 2], Wb[1, 0])
-        T = T + 0.5 * link.mass * ca.dot(vc, vc) + 0.5 * ca.dot(wb, ca.mtimes(const(link.inertia), wb))
+        T = (
+            T
+            + 0.5 * link.mass * ca.dot(vc, vc)
+            + 0.5 * ca.dot(wb, ca.mtimes(const(link.inertia), wb))
+        )
         V = V - link.mass * ca.dot(g, pc)
     return T, V
 

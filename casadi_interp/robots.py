@@ -23,7 +23,9 @@ def load_robot(name_or_path: str | Path, base: str | None = None, tip: str | Non
     if key.lower() in _BUILTINS and not Path(key).is_file():
         if base is not None or tip is not None:
             raise ModelError(f"base/tip apply to URDF files only, not to built-in {key!r}")
-        with resources.as_file(resources.files("casadi_interp") / "data" / _BUILTINS[key.lower()]) as p:
+        with resources.as_file(
+            resources.files("casadi_interp") / "data" / _BUILTINS[key.lower()]
+        ) as p:
             robot = load_dh_toml(p)
         robot.source.clear()
         robot.source.update(kind="builtin", name=key.lower())

@@ -63,9 +63,7 @@ class SymbolicRobot:
     def _rnea(self) -> ca.Function:
         q, qd, qdd = self._syms()
         tau = dynamics.rnea_expr(self._robot, q, qd, qdd)
-        return ca.Function(
-            "inverse_dynamics", [q, qd, qdd], [tau], ["q", "qd", "qdd"], ["tau"]
-        )
+        return ca.Function("inverse_dynamics", [q, qd, qdd], [tau], ["q", "qd", "qdd"], ["tau"])
 
     def _lagrange(self) -> dict[str, ca.Function]:
         q, qd, qdd = self._syms()

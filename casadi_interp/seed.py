@@ -1,0 +1,99 @@
+"""Initial guesses: a numerical IK of the target pose and the minimum-smoothness controls that
+drive the integrator chain exactly to (q*, q̇*) at T — used to seed (never replace) the NLP."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .integrator import taylor_matrices
+
+
+def ik(robot, target, rng=None, restarts: int = 24, iters: int = 100, q_ref=None):
+    """Joint positions within limits whose flange pose matches ``target``, or None.
+
+    Damped least squares from ``q_ref`` then random in-limit starts; among the solutions found
+    the one closest to ``q_ref`` is returned."""
+    rng = np.random.default_rng(0) if rng is None else rng
+    lo = np.where(np.isfinite(robot.q_min), robot.q_min, -np.pi)
+    hi = np.where(np.isfinite(robot.q_max), robot.q_max, np.pi)
+    q_ref = np.zeros(robot.dof) if q_ref is None else np.clip(q_ref, lo, hi)
+    fkj = robot.symbolic["fk"], robot.symbolic["jacobian"]
+    Rt, pt = target.orientation, target.position
+    best, best_d = None, np.inf
+    starts = [q_ref + 1e-3] + [rng.uniform(lo, hi) for _ in range(restarts)]
+    for q in starts:
+        q = np.clip(q, lo, hi)
+        for _ in range(iters):
+            T = np.asarray(fkj[0](q))
+            R, p = T[:3, :3], T[:3, 3]
+            Re = R @ Rt.T
+            ew = 0.5 * np.array([Re[2, 1] - Re[1, 2], Re[0, 2] - Re[2, 0], Re[1, 0] - Re[0, 1]])
+            if np.trace(Re) < -0.5:  # far from the target: any direction helps
+                ew = ew + 0.5 * rng.standard_normal(3)
+            e = np.r_[pt - p, -ew]
+            if np.linalg.norm(e) < 1e-12:
+                break
+            J = np.asarray(fkj[1](q))
+            lam = 1e-4 + 1e-2 * min(1.0, float(e @ e))
+            dq = J.T @ np.linalg.solve(J @ J.T + lam * np.eye(6), e)
+            q = np.clip(q + dq, lo, hi)
+        T = np.asarray(fkj[0](q))
+        err = np.linalg.norm(T[:3, 3] - pt) + np.linalg.norm(T[:3, :3] - Rt)
+        if err < 1e-8:
+            d = np.linalg.norm(q - q_ref)
+            if d < best_d:
+                best, best_d = q, d
+    return best
+
+
+def end_velocity(robot, q, twist):
+    """q̇ with J(q) q̇ = twist (least squares)."""
+    J = np.asarray(robot.symbolic["jacobian"](q))
+    return np.linalg.lstsq(J, twist, rcond=None)[0]
+
+
+def steer_controls(
+    order: int,
+    intervals: int,
+    start: np.ndarray,
+    end: np.ndarray,
+    duration: float,
+    r: int | None = None,
+) -> np.ndarray:
+    """Controls (k, m) that take every joint from ``start`` (n, m) exactly to ``end`` (n, m) at
+    T while minimising Σ ∫ |q^(r)|² (r = jerk by default), from the KKT system of that QP."""
+    n, k = order, intervals
+    r = min(3, n) if r is None else r
+    dt = duration / k
+    m = start.shape[1]
+    A, B = taylor_matrices(n, dt)
+    A, B = A[:n], B[:n]
+    # state at knot i: Sx[i] @ x0 + Su[i] @ u  (per joint, u = (k,))
+    Sx, Su = [np.eye(n)], [np.zeros((n, k))]
+    for i in range(k):
+        Sx.append(A @ Sx[i])
+        su = A @ Su[i]
+        su[:, i] += B
+        Su.append(su)
+    nodes, weights = np.polynomial.legendre.leggauss(n + 1)
+    G, Hx, W = [], [], []
+    for i in range(k):
+        for s, wq in zip(0.5 * (nodes + 1) * dt, 0.5 * weights * dt):
+            E, F = taylor_matrices(n, s)
+            row_u = E[r] @ Su[i]
+            row_u = row_u.copy()
+            row_u[i] += F[r]
+            G.append(row_u)
+            Hx.append(E[r] @ Sx[i])
+            W.append(wq)
+    G, Hx, W = np.array(G), np.array(Hx), np.array(W)
+    H = G.T @ (W[:, None] * G) + 1e-12 * np.eye(k)
+    C, Cx = Su[k], Sx[k]
+    K = np.block([[H, C.T], [C, np.zeros((n, n))]])
+    U = np.zeros((k, m))
+    for j in range(m):
+        x0 = start[:, j]
+        g = G.T @ (W * (Hx @ x0))
+        rhs = np.r_[-g, end[:, j] - Cx @ x0]
+        U[:, j] = np.linalg.lstsq(K, rhs, rcond=None)[0][:k]
+    return U

@@ -1,0 +1,104 @@
+"""Dense verification of a trajectory against its limits and target (the exact polynomial,
+sampled far finer than the NLP's constraint points)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+# The numerical contract: what "reached" and "within limits" mean.
+TARGET_TOL = 1e-8  # position [m], rotation (Frobenius of R − R*), twist [m/s, rad/s]
+LIMIT_RTOL = 1e-6  # relative slack on every limit
+LIMIT_ATOL = 1e-9  # absolute slack [rad, rad/s, N m]
+
+
+@dataclass(frozen=True)
+class Violation:
+    """The worst excess of one limit by one joint: value at time t against the limit."""
+
+    joint: str
+    joint_index: int
+    quantity: str
+    time: float
+    value: float
+    limit: float
+
+    @property
+    def ratio(self) -> float:
+        return abs(self.value) / abs(self.limit) if self.limit else np.inf
+
+    def __str__(self) -> str:
+        return (
+            f"joint {self.joint_index + 1} ({self.joint}) {self.quantity} {self.value:.6g}"
+            f" beyond limit {self.limit:.6g} at t = {self.time:.4f} s"
+        )
+
+    def to_dict(self) -> dict:
+        return {k: getattr(self, k) for k in self.__dataclass_fields__}
+
+
+@dataclass(frozen=True)
+class Check:
+    violations: tuple[Violation, ...]
+    position_error: float
+    rotation_error: float
+    twist_error: float
+    max_ratio: dict  # quantity -> largest |value| / limit over the dense grid
+    n_samples: int
+
+    @property
+    def target_reached(self) -> bool:
+        return max(self.position_error, self.rotation_error, self.twist_error) <= TARGET_TOL
+
+    @property
+    def ok(self) -> bool:
+        return self.target_reached and not self.violations
+
+
+def check(traj, robot, target, points_per_interval: int = 50, rate: float = 1000.0) -> Check:
+    """Sample ``traj`` at ≥ ``points_per_interval`` points per interval and at ≥ ``rate`` Hz."""
+    t = traj.dense_times(points_per_interval, rate)
+    S = traj.sample(t)
+    tau = traj.torques(t)
+    lim = robot.limits
+    n = traj.order
+    series = [("position", S[:, 0, :], lim.q_min, lim.q_max),
+              ("velocity", S[:, 1, :] if n >= 1 else None, -lim.v_max, lim.v_max),
+              ("acceleration", S[:, 2, :] if n >= 2 else None, -lim.a_max, lim.a_max),
+              ("jerk", S[:, 3, :] if n >= 3 else None, -lim.j_max, lim.j_max),
+              ("torque", tau, -lim.tau_max, lim.tau_max)]  # fmt: skip
+    out, ratios = [], {}
+    for name, vals, lo, hi in series:
+        if vals is None:
+            continue
+        if name == "position":
+            mid, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
+            with np.errstate(invalid="ignore", divide="ignore"):
+                r = np.where(np.isfinite(half), np.abs(vals - mid) / np.where(half > 0, half, 1), 0)
+        else:
+            with np.errstate(invalid="ignore", divide="ignore"):
+                r = np.where(np.isfinite(hi), np.abs(vals) / hi, 0.0)
+        if np.all(~np.isfinite(hi)) and np.all(~np.isfinite(lo)):
+            continue
+        ratios[name] = float(np.max(r))
+        slack_lo = lo - LIMIT_RTOL * np.abs(lo) - LIMIT_ATOL
+        slack_hi = hi + LIMIT_RTOL * np.abs(hi) + LIMIT_ATOL
+        for j in range(robot.dof):
+            over = np.maximum(vals[:, j] - slack_hi[j], slack_lo[j] - vals[:, j])
+            i = int(np.argmax(over))
+            if over[i] > 0:
+                v = float(vals[i, j])
+                limit = float(hi[j] if v > hi[j] else lo[j])
+                out.append(Violation(robot.joint_names[j], j, name, float(t[i]), v, limit))
+    qT, qdT = S[-1, 0, :], S[-1, 1, :] if n >= 2 else traj.controls[-1]
+    T = robot.fk(qT)
+    tw = robot.twist(qT, qdT)
+    return Check(
+        violations=tuple(out),
+        position_error=float(np.linalg.norm(T[:3, 3] - target.position)),
+        rotation_error=float(np.linalg.norm(T[:3, :3] - target.orientation)),
+        twist_error=float(np.linalg.norm(tw - target.twist)),
+        max_ratio=ratios,
+        n_samples=len(t),
+    )
