@@ -175,7 +175,7 @@ class Limits:
         return int(self.q_min.shape[0])
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Robot:
     """A serial manipulator: ``joints`` base to tip, ``links[i]`` the body moved by joint i.
 
@@ -215,6 +215,11 @@ class Robot:
             T = _as_array(getattr(self, f), (4, 4), f)
             _check_transform(T, f)
             object.__setattr__(self, f, _ro(T))
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, Robot) and self.fingerprint == other.fingerprint
+
+    __hash__ = object.__hash__
 
     # ---- plain data -------------------------------------------------------------------
     @property

@@ -1,0 +1,242 @@
+"""The planner against independent checks: a hand-built Pinocchio model and numpy DH FK."""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import casadi_interp as ci
+from casadi_interp import seed
+from casadi_interp import verify as _verify
+from casadi_interp.problem import Problem, ProblemSpec
+from casadi_interp.solvers import NlpsolBackend
+
+from .oracles import UR5, PinIRB120, numpy_fk, witnessed_targets
+
+
+@pytest.fixture(scope="module")
+def irb():
+    return ci.load_robot("irb120")
+
+
+@pytest.fixture(scope="module")
+def pin_irb():
+    return PinIRB120()
+
+
+@pytest.fixture(scope="module")
+def table4(irb):
+    return ci.plan(irb, ci.paper_target(), duration=2.0)
+
+
+def assert_within_limits_pinocchio(res, pin_model, robot):
+    """q, q̇ within limits and Pinocchio's τ within limits at 1 kHz over [0, T]."""
+    T = res.trajectory.duration
+    t = np.linspace(0.0, T, int(round(1000 * T)) + 1)
+    S = res.trajectory.sample(t)
+    q, qd, qdd = S[:, 0], S[:, 1], S[:, 2]
+    tol = 1e-6
+    assert np.all(q >= robot.q_min - tol) and np.all(q <= robot.q_max + tol)
+    assert np.all(np.abs(qd) <= robot.v_max * (1 + tol))
+    tau = np.array([pin_model.rnea(*x) for x in zip(q, qd, qdd)])
+    assert np.all(np.abs(tau) <= robot.tau_max * (1 + tol)), np.abs(tau).max(axis=0)
+
+
+def test_table4_default_reaches_target_exactly(table4, pin_irb):
+    """Table IV: final pose by independent numpy DH FK and twist by Pinocchio within 1e-9."""
+    res = table4
+    assert res.success and res.status == "solved" and not res.violations
+    end = res.trajectory.sample(res.trajectory.duration)[0]
+    tgt = ci.paper_target()
+    T = numpy_fk(end[0])
+    assert np.linalg.norm(T[:3, 3] - tgt.position) < 1e-9
+    assert np.linalg.norm(T[:3, :3] - tgt.orientation) < 1e-9
+    _, twist = pin_irb.pose_twist(end[0], end[1])
+    assert np.linalg.norm(twist - tgt.twist) < 1e-9
+
+
+def test_table4_default_respects_limits_at_1khz(table4, pin_irb, irb):
+    assert_within_limits_pinocchio(table4, pin_irb, irb)
+
+
+def test_table4_starts_at_rest_and_is_continuous(table4):
+    tr = table4.trajectory
+    assert np.array_equal(tr.sample(0.0)[0, : tr.order], np.zeros((4, 6)))
+    for i, tk in enumerate(tr.knot_times[1:-1], start=1):
+        left = tr.sample(tk - 1e-9)[0, : tr.order]
+        right = tr.sample(tk + 1e-9)[0, : tr.order]
+        assert np.allclose(left, right, atol=1e-5), i
+
+
+def test_paper_formulation_reproduces_loss_and_is_flagged(irb, pin_irb):
+    """Knots-only eq. (12): loss below the paper's 6.27e-12, but limits break between knots."""
+    res = ci.plan(irb, ci.paper_target(), 2.0, formulation="paper", constraint_points=0,
+                  raise_on_failure=False)  # fmt: skip
+    assert res.loss <= 6.27e-12
+    assert not res.success and res.violations
+    # each reported violation is real according to Pinocchio / the exact polynomial
+    for v in res.violations:
+        S = res.trajectory.sample(v.time)[0]
+        if v.quantity == "torque":
+            val = pin_irb.rnea(S[0], S[1], S[2])[v.joint_index]
+            assert abs(val) > irb.tau_max[v.joint_index]
+        elif v.quantity == "velocity":
+            assert abs(S[1, v.joint_index]) > irb.v_max[v.joint_index]
+        else:
+            q = S[0, v.joint_index]
+            assert q > irb.q_max[v.joint_index] or q < irb.q_min[v.joint_index]
+    with pytest.raises(ci.PlanningError) as e:
+        ci.plan(irb, ci.paper_target(), 2.0, formulation="paper", constraint_points=0)
+    assert e.value.result is not None and e.value.result.violations
+
+
+def test_opti_and_nlpsol_give_the_same_solution(irb):
+    """One problem definition: solving the Opti object equals solving via nlpsol."""
+    pr = Problem(irb, ProblemSpec(formulation="reach", constraint_points=2))
+    tgt = ci.paper_target()
+    p = pr.parameters(np.zeros((4, 6)), tgt, 2.0)
+    q_star = seed.ik(irb, tgt)
+    end = np.zeros((4, 6))
+    end[0], end[1] = q_star, seed.end_velocity(irb, q_star, tgt.twist)
+    x0 = seed.steer_controls(4, 6, np.zeros((4, 6)), end, 2.0).ravel()
+    x_nlp, info = NlpsolBackend(pr, "ipopt").solve(x0, p)
+    opti = pr.opti.copy()
+    opti.set_value(opti.p, p)
+    opti.set_initial(opti.x, x0)
+    ipopt = {"print_level": 0, "sb": "yes", "tol": 1e-10, "constr_viol_tol": 1e-10,
+             "mu_strategy": "adaptive"}  # fmt: skip
+    opti.solver("ipopt", {"print_time": False, "expand": True}, ipopt)
+    sol = opti.solve()
+    x_opti = np.asarray(sol.value(opti.x)).ravel()
+    assert info["solved"]
+    assert np.allclose(x_opti, x_nlp, atol=1e-6, rtol=1e-6)
+    assert float(pr.loss_fn(x_opti, p)) < 1e-12
+
+
+def test_problem_structure_without_solver(irb):
+    """Building is separate from solving: sizes and bounds are as documented."""
+    pr = Problem(irb, ProblemSpec(constraint_points=2))
+    assert pr.nlp["x"].numel() == 36 and pr.n_p == 4 * 6 + 19
+    assert pr.lbg.shape == pr.ubg.shape and np.all(pr.lbg <= pr.ubg)
+    npts = 6 * 2 + 6
+    assert len(pr.point_times) == npts and pr.point_times[-1] == 1.0
+    labels = {n[0] for n in pr.constraint_names}
+    assert {"position", "velocity", "torque", "target position", "target twist"} <= labels
+
+
+def test_save_and_load_round_trip(table4, tmp_path):
+    path = tmp_path / "plan.json"
+    table4.save(path)
+    back = ci.load_result(path)
+    t = np.linspace(0, 2, 333)
+    assert np.array_equal(back.trajectory.sample(t), table4.trajectory.sample(t))
+    assert np.array_equal(back.controls, table4.controls)
+    assert back.success == table4.success and back.robot == table4.robot
+    assert np.allclose(
+        back.trajectory.with_robot(back.robot).torques(t), table4.trajectory.torques(t)
+    )
+
+
+def test_seeded_random_targets_succeed(irb, pin_irb):
+    """A seeded subset of the 100-target benchmark: every witnessed target is reached."""
+    planner = ci.Planner(irb)
+    for target, _, _ in witnessed_targets(irb, 4, seed=7):
+        res = planner.plan(target, 2.0, raise_on_failure=False)
+        assert res.success, res.status
+        assert_within_limits_pinocchio(res, pin_irb, irb)
+
+
+@settings(max_examples=4, deadline=None, suppress_health_check=list(HealthCheck))
+@given(st.integers(0, 10_000))
+def test_property_random_reachable_targets(seed):
+    """Random reachable targets: reached, start state exact, success implies the dense check."""
+    robot = ci.load_robot("irb120")
+    ((target, _, _),) = witnessed_targets(robot, 1, seed=seed)
+    res = ci.plan(robot, target, 2.0, raise_on_failure=False)
+    tr = res.trajectory
+    assert np.array_equal(tr.sample(0.0)[0, :4], np.zeros((4, 6)))
+    assert res.success
+    chk = _verify.check(tr, robot, target, points_per_interval=200, rate=5000)
+    assert chk.ok
+
+
+@pytest.mark.skipif(not UR5.exists(), reason="shared/robots/ur5.urdf not present")
+def test_ur5_urdf_plans_a_witnessed_target():
+    """The planner is not IRB-120 specific: the UR5 URDF reaches witnessed targets."""
+    ur5 = ci.load_robot(UR5, base="base_link", tip="tool0")
+    for target, _, _ in witnessed_targets(ur5, 2, seed=3, duration=2.0):
+        res = ci.plan(ur5, target, 2.0, raise_on_failure=False)
+        assert res.success, (res.status, res.attempts)
+        T = ur5.fk(res.trajectory.position(2.0)[0])
+        assert np.linalg.norm(T[:3, 3] - target.position) < 1e-9
+
+
+def test_other_orders_and_intervals(irb):
+    """Order 3 (jerk control) and 8 intervals also plan Table IV."""
+    res = ci.plan(irb, ci.paper_target(), 2.0, order=3, intervals=8, raise_on_failure=False)
+    assert res.success, res.status
+    assert res.controls.shape == (8, 6) and res.trajectory.order == 3
+
+
+# ---------------------------------------------------------------------------------- bad input
+def test_target_out_of_reach_says_how_far(irb):
+    with pytest.raises(ci.TargetError, match="out of reach.*m too far"):
+        ci.plan(irb, ci.Target(position=[2.0, 0, 0.5]), 2.0)
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"position": [0.3, 0, 0.5], "orientation": np.diag([1.0, 1.0, 2.0])}, "not a rotation"),
+        ({"position": [0.3, 0, 0.5], "quat": [0, 0, 0, 0]}, "zero norm"),
+        ({"position": [np.nan, 0, 0.5]}, "finite"),
+        ({"position": [0.3, 0, 0.5], "linear_velocity": [np.inf, 0, 0]}, "finite"),
+        ({"position": [0.3, 0]}, r"shape \(3,\)"),
+        ({"position": [0.3, 0, 0.5], "rpy": [0, 0, 0], "quat": [1, 0, 0, 0]}, "once"),
+    ],
+)
+def test_bad_targets(kwargs, match):
+    with pytest.raises(ci.TargetError, match=match):
+        ci.Target(**kwargs)
+
+
+@pytest.mark.parametrize(
+    "kwargs, exc, match",
+    [
+        ({"duration": 0.0}, ci.InputError, "duration"),
+        ({"duration": float("nan")}, ci.InputError, "duration"),
+        ({"order": 0}, ci.InputError, "order"),
+        ({"intervals": 3}, ci.InputError, "intervals: 3 must be >= order"),
+        ({"q0": [0, 0, 2.5, 0, 0, 0]}, ci.InputError, r"joint 3 .*outside its limits"),
+        ({"q0": [0, 0, 0]}, ci.InputError, r"shape \(6,\)"),
+        ({"start": np.zeros((3, 6))}, ci.InputError, r"\(4, 6\)"),
+        ({"solver": "magic"}, ci.SolverError, "valid: .*ipopt"),
+        ({"formulation": "fast"}, ci.InputError, "formulation.*reach"),
+    ],
+)
+def test_bad_plan_arguments(irb, kwargs, exc, match):
+    args = {"duration": 2.0, **kwargs}
+    with pytest.raises(exc, match=match):
+        ci.plan(irb, ci.paper_target(), **args)
+
+
+def test_too_short_duration_names_binding_limits(irb):
+    """Feasible in principle, not in 0.1 s: a bounded-time failure that names the limits."""
+    with pytest.raises(ci.PlanningError) as e:
+        ci.plan(irb, ci.paper_target(), 0.1)
+    msg = str(e.value)
+    assert "longer duration" in msg
+    assert e.value.result is not None and not e.value.result.success
+    if e.value.result.violations:
+        assert "joint" in msg and "limit" in msg
+
+
+def test_unknown_solver_lists_valid():
+    assert {"ipopt", "ipopt-lbfgs", "slsqp"} <= set(ci.list_solvers())
+
+
+def test_symbolic_graphs_are_casadi_functions(irb):
+    assert isinstance(irb.symbolic["fk"], ca.Function)
