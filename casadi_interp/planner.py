@@ -144,7 +144,10 @@ class Planner:
         check_solver(solver)
         cp = DEFAULT_CONSTRAINT_POINTS if constraint_points is None else constraint_points
         self.robot, self.solver, self.verbose = robot, solver, verbose
-        self.spec = ProblemSpec(order, intervals, formulation, cp, smoothness)
+        # "reach" tightens its limits by a small margin at the constraint points so that the
+        # exact polynomial stays inside them between the points (checked densely after)
+        margin = 0.02 if formulation == "reach" else 0.0
+        self.spec = ProblemSpec(order, intervals, formulation, cp, smoothness, margin)
         # builder(robot, spec, solver, verbose) -> (problem, backend, build time [s]); the
         # compiled planner (codegen) swaps in one that loads generated C
         self._build = builder or _built
@@ -172,7 +175,7 @@ class Planner:
             loss = float(problem.loss_fn(x, p))
             if best is None or loss < best[0]:
                 best = (loss, x, info)
-            if loss < 1e-14:
+            if loss < 1e-12:  # the paper reports 6.27e-12
                 break
         loss, x, info = best
         return x, {**info, "iterations": iters}
