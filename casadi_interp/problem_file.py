@@ -1,0 +1,353 @@
+"""Problem files (TOML): robot, start state, target, duration and planner options, validated."""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any
+
+import numpy as np
+
+from .errors import CasadiInterpError, InputError, ModelError, TargetError
+from .model import Robot
+from .robots import list_robots, load_robot
+from .target import Target
+
+try:  # Python >= 3.11
+    import tomllib
+except ModuleNotFoundError:  # pragma: no cover
+    import tomli as tomllib
+
+__all__ = ["PlanningProblem", "load_problem", "problem_from_dict", "read_toml"]
+
+ANGLE_UNITS = ("rad", "deg")
+OPTION_KEYS = ("order", "intervals", "solver", "formulation", "constraint_points", "smoothness")
+TOP_KEYS = ("robot", "base", "tip", "duration", *OPTION_KEYS, "angle_unit", "start", "target")
+#: start-state rows: q, qd (q̇), qdd (q̈), … up to q^(order-1)
+START_KEYS = tuple("q" + "d" * i for i in range(9))
+ORIENTATION_KEYS = ("orientation", "euler", "rpy", "quat")
+TARGET_KEYS = ("position", *ORIENTATION_KEYS, "euler_seq", "linear_velocity", "angular_velocity")
+_UNITS = {
+    "duration": "s",
+    "position": "m",
+    "linear_velocity": "m/s",
+    "euler": "angle_unit",
+    "rpy": "angle_unit",
+    "angular_velocity": "angle_unit per second",
+}
+
+
+@dataclass(frozen=True)
+class PlanningProblem:
+    """A validated planning problem: ``plan(robot, target, duration, **plan_kwargs)``.
+
+    ``plan_kwargs`` holds order, intervals, solver, formulation, constraint_points, smoothness
+    (those given) and either ``q0`` (dof,) [rad or m] or ``start`` (order, dof), SI units."""
+
+    robot: Robot
+    target: Target
+    duration: float
+    plan_kwargs: Mapping[str, Any] = field(default_factory=dict)
+    path: Path | None = None
+
+    def __post_init__(self):
+        object.__setattr__(self, "plan_kwargs", MappingProxyType(dict(self.plan_kwargs)))
+
+    def plan(self, **overrides):
+        """Plan it: :func:`casadi_interp.plan` with ``plan_kwargs`` updated by ``overrides``."""
+        from .planner import plan
+
+        return plan(self.robot, self.target, self.duration, **{**self.plan_kwargs, **overrides})
+
+
+def read_toml(path: str | Path) -> dict:
+    """Parse a TOML file; syntax errors name the line and column."""
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except OSError as e:
+        raise InputError(f"problem file {str(p)!r}: cannot read ({e.strerror})") from e
+    except UnicodeDecodeError as e:
+        raise InputError(f"problem file {str(p)!r}: not UTF-8 text ({e.reason})") from e
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        line, col = getattr(e, "lineno", None), getattr(e, "colno", None)
+        msg = getattr(e, "msg", None) or str(e)
+        m = re.search(r"\s*\(at line (\d+), column (\d+)\)\s*$", msg)
+        if m:
+            line, col = line or int(m.group(1)), col or int(m.group(2))
+            msg = msg[: m.start()]
+        if line is None:  # "at end of document" and the like
+            line = text.count("\n") + 1
+            col = len(text) - text.rfind("\n")
+        raise InputError(
+            f"problem file {str(p)!r}: TOML syntax error at line {line}, column {col}: {msg}"
+        ) from e
+
+
+def load_problem(
+    path: str | Path | None = None, overrides: Mapping[str, Any] | None = None
+) -> PlanningProblem:
+    """Read a problem file (schema in api.md); ``overrides`` (same schema, e.g. from command-line
+    flags, with its own ``angle_unit``; relative robot paths against the working directory)
+    replace the file's values."""
+    if path is None:
+        return problem_from_dict({}, overrides=overrides)
+    p = Path(path)
+    data = read_toml(p)
+    return problem_from_dict(data, p.resolve().parent, f"problem file {p.name!r}", overrides, p)
+
+
+def problem_from_dict(
+    data: Mapping[str, Any],
+    base_dir: str | Path = ".",
+    where: str = "problem",
+    overrides: Mapping[str, Any] | None = None,
+    path: Path | None = None,
+) -> PlanningProblem:
+    """Validate parsed problem data (and ``overrides``) and build robot, target and options."""
+    merged = _normalise(data, Path(base_dir), where)
+    if overrides:
+        _overlay(merged, _normalise(overrides, Path.cwd(), "command line"))
+    return _build(merged, where, path)
+
+
+# ---- validation helpers ---------------------------------------------------------------------
+def _unknown(keys, valid, where: str, table: str = "") -> None:
+    bad = [k for k in keys if k not in valid]
+    if bad:
+        names = ", ".join(repr(k) for k in bad)
+        inside = f" in [{table}]" if table else ""
+        hint = ""
+        if table and any(k in TOP_KEYS for k in bad):  # TOML: keys after [t] belong to t
+            hint = " (top-level keys must come before the first [table] header)"
+        raise InputError(
+            f"{where}: unknown key{'s' if len(bad) > 1 else ''} {names}{inside};"
+            f" valid keys: {', '.join(valid)}{hint}"
+        )
+
+
+def _type_name(v: Any) -> str:
+    return {str: "string", bool: "boolean", int: "integer", float: "float", list: "array",
+            dict: "table"}.get(type(v), type(v).__name__)  # fmt: skip
+
+
+def _number(v: Any, what: str, where: str, unit: str = "") -> float:
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        u = f" [{unit}]" if unit else ""
+        raise InputError(f"{where}: {what}: expected a number{u}, got {v!r} ({_type_name(v)})")
+    if not math.isfinite(v):
+        raise InputError(f"{where}: {what}: {v!r} must be finite")
+    return float(v)
+
+
+def _integer(v: Any, what: str, where: str) -> int:
+    if isinstance(v, bool) or not isinstance(v, int):
+        raise InputError(f"{where}: {what}: expected an integer, got {v!r} ({_type_name(v)})")
+    return int(v)
+
+
+def _string(v: Any, what: str, where: str, valid=None) -> str:
+    if not isinstance(v, str):
+        raise InputError(f"{where}: {what}: expected a string, got {v!r} ({_type_name(v)})")
+    if valid is not None and v not in valid:
+        raise InputError(f"{where}: {what}: {v!r} is not known; valid: {', '.join(valid)}")
+    return v
+
+
+def _numbers(v: Any, what: str, where: str, shape: tuple[int, ...], unit: str = "",
+             err=InputError) -> np.ndarray:  # fmt: skip
+    u = f" [{unit}]" if unit else ""
+    want = f"{shape[0]} numbers" if len(shape) == 1 else f"an array of shape {shape}"
+    if not isinstance(v, (list, tuple)) or not _all_numbers(v):
+        raise err(f"{where}: {what}: expected {want}{u}, got {v!r}")
+    try:
+        a = np.array(v, dtype=float)
+    except ValueError as e:  # ragged nesting
+        raise err(f"{where}: {what}: expected {want}{u}, got {v!r}") from e
+    if a.shape != shape:
+        raise err(f"{where}: {what}: expected {want}{u}, got shape {a.shape}: {v!r}")
+    if not np.all(np.isfinite(a)):
+        raise err(f"{where}: {what}: {v!r} must be finite")
+    return a
+
+
+def _all_numbers(v: Any) -> bool:
+    if isinstance(v, (list, tuple)):
+        return all(_all_numbers(x) for x in v)
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def _table(v: Any, name: str, where: str) -> Mapping:
+    if not isinstance(v, Mapping):
+        raise InputError(f"{where}: [{name}] must be a table, got {v!r} ({_type_name(v)})")
+    return v
+
+
+def _resolve_robot(name: str, base_dir: Path) -> str:
+    """Built-in names stay; relative file paths are taken relative to ``base_dir``."""
+    if name.lower() in list_robots():
+        return name
+    p = Path(name).expanduser()
+    looks_like_path = p.suffix.lower() in (".toml", ".urdf", ".xml") or len(p.parts) > 1
+    if looks_like_path and not p.is_absolute():
+        p = base_dir / p
+    return str(p) if looks_like_path else name
+
+
+# ---- normalise: one source (file or flags) → SI values, keys validated ----------------------
+def _normalise(data: Mapping[str, Any], base_dir: Path, where: str) -> dict:
+    """Check keys and types of one source; convert its target angles to radians. Start rows keep
+    their unit (the robot decides which joints are angles) as (values, factor, where)."""
+    if not isinstance(data, Mapping):
+        raise InputError(f"{where}: expected a table of keys, got {_type_name(data)}")
+    _unknown(data.keys(), TOP_KEYS, where)
+    unit = _string(data.get("angle_unit", "rad"), "angle_unit", where, ANGLE_UNITS)
+    k = math.pi / 180 if unit == "deg" else 1.0
+    out: dict[str, Any] = {"_where": {}}
+
+    def put(key, value):
+        out[key] = value
+        out["_where"][key] = where
+
+    if "robot" in data:
+        put("robot", _resolve_robot(_string(data["robot"], "robot", where), base_dir))
+    for key in ("base", "tip"):
+        if key in data:
+            put(key, _string(data[key], f"{key} (URDF link name)", where))
+    if "duration" in data:
+        put("duration", _number(data["duration"], "duration", where, "s"))
+    for key in ("order", "intervals", "constraint_points"):
+        if key in data:
+            put(key, _integer(data[key], key, where))
+    for key in ("solver", "formulation", "smoothness"):
+        if key in data:
+            put(key, _string(data[key], key, where))
+    if "start" in data:
+        start = _table(data["start"], "start", where)
+        _unknown(start.keys(), START_KEYS, where, "start")
+        put("start", {START_KEYS.index(r): (v, k, where) for r, v in start.items()})
+    if "target" in data:
+        tgt = _table(data["target"], "target", where)
+        _unknown(tgt.keys(), TARGET_KEYS, where, "target")
+        t: dict[str, Any] = {}
+        for key in ("position", "linear_velocity", "angular_velocity", "euler", "rpy"):
+            if key in tgt:
+                unit_s = _UNITS[key].replace("angle_unit", unit)
+                t[key] = _numbers(tgt[key], f"target.{key}", where, (3,), unit_s, TargetError)
+        for key in ("euler", "rpy", "angular_velocity"):
+            if key in t:
+                t[key] = t[key] * k
+        if "quat" in tgt:
+            t["quat"] = _numbers(tgt["quat"], "target.quat", where, (4,), "w, x, y, z",
+                                 TargetError)  # fmt: skip
+        if "orientation" in tgt:
+            t["orientation"] = _numbers(tgt["orientation"], "target.orientation", where, (3, 3),
+                                        "3x3 rotation matrix, rows", TargetError)  # fmt: skip
+        if "euler_seq" in tgt:
+            t["euler_seq"] = _string(tgt["euler_seq"], "target.euler_seq", where)
+        given = [key for key in ORIENTATION_KEYS if key in t]
+        if len(given) > 1:
+            raise TargetError(
+                f"{where}: [target] gives the orientation {len(given)} times"
+                f" ({', '.join(given)}); give exactly one of {', '.join(ORIENTATION_KEYS)}"
+            )
+        out["target"] = t
+        out["_where"].update({f"target.{key}": where for key in t})
+    return out
+
+
+def _overlay(base: dict, top: dict) -> None:
+    """Values of ``top`` replace those of ``base``: a new robot drops the old base/tip, a new
+    orientation drops the old one, start rows are replaced one by one."""
+    wh = top.pop("_where")
+    if "robot" in top:
+        for key in ("base", "tip"):
+            base.pop(key, None)
+    for key, v in top.items():
+        if key == "start":
+            base.setdefault("start", {}).update(v)
+        elif key == "target":
+            t = base.setdefault("target", {})
+            if any(o in v for o in ORIENTATION_KEYS):
+                for o in (*ORIENTATION_KEYS, "euler_seq"):
+                    t.pop(o, None)
+            t.update(v)
+        else:
+            base[key] = v
+    base["_where"].update(wh)
+
+
+# ---- build ---------------------------------------------------------------------------------
+def _prefixed(err: CasadiInterpError, where: str) -> CasadiInterpError:
+    return type(err)(f"{where}: {err}")
+
+
+def _build(d: dict, where: str, path: Path | None) -> PlanningProblem:
+    from .planner import DEFAULT_CONSTRAINT_POINTS
+    from .problem import FORMULATIONS, SMOOTHNESS, ProblemSpec
+    from .solvers import list_solvers
+
+    wh = d["_where"]
+    for key in ("robot", "duration"):
+        if key not in d:
+            raise InputError(f"{where}: missing required key {key!r}; valid keys: "
+                             + ", ".join(TOP_KEYS))  # fmt: skip
+    if "position" not in d.get("target", {}):
+        raise TargetError(f"{where}: missing [target] position = [x, y, z] [m]")
+    w_robot = wh["robot"]
+    try:
+        robot = load_robot(d["robot"], base=d.get("base"), tip=d.get("tip"))
+    except ModelError as e:
+        raise ModelError(f"{w_robot}: {e}") from e
+
+    t = dict(d["target"])
+    if "euler_seq" in t and "euler" not in t:
+        raise TargetError(f"{wh['target.euler_seq']}: target.euler_seq applies to target.euler"
+                          " only, and no euler angles are given")  # fmt: skip
+    try:
+        target = Target(**t)
+    except TargetError as e:
+        src = {wh.get(f"target.{key}", where) for key in t}
+        raise TargetError(f"{' / '.join(sorted(src))}: target: {e}") from e
+
+    if d["duration"] <= 0:
+        raise InputError(f"{wh['duration']}: duration: {d['duration']!r} must be > 0 [s]")
+    kwargs: dict[str, Any] = {key: d[key] for key in OPTION_KEYS if key in d}
+    choices = {"solver": list_solvers(), "formulation": FORMULATIONS, "smoothness": SMOOTHNESS}
+    for key, valid in choices.items():
+        if key in kwargs and kwargs[key] not in valid:
+            raise InputError(f"{wh[key]}: {key}: {kwargs[key]!r} is not known;"
+                             f" valid: {', '.join(valid)}")  # fmt: skip
+    try:
+        spec = ProblemSpec(kwargs.get("order", 4), kwargs.get("intervals", 6),
+                           kwargs.get("formulation", "reach"),
+                           kwargs.get("constraint_points", DEFAULT_CONSTRAINT_POINTS),
+                           kwargs.get("smoothness", "jerk"))  # fmt: skip
+    except InputError as e:
+        srcs = sorted({wh[key] for key in kwargs if key in wh} or {where})
+        raise InputError(f"{' / '.join(srcs)}: {e}") from e
+
+    if "start" in d:
+        angular = np.array([j.kind == "revolute" for j in robot.joints])
+        X0 = np.zeros((spec.order, robot.dof))
+        for r, (v, k, w) in sorted(d["start"].items()):
+            name = START_KEYS[r]
+            if r >= spec.order:
+                raise InputError(
+                    f"{w}: start.{name} is derivative {r} of q, but the start state of an order"
+                    f" {spec.order} chain holds only {', '.join(START_KEYS[: spec.order])}"
+                )
+            unit = "rad or m" if k == 1.0 else "deg for revolute joints, m for prismatic"
+            X0[r] = _numbers(v, f"start.{name}", w, (robot.dof,), unit)
+            X0[r] = np.where(angular, X0[r] * k, X0[r])
+        if set(d["start"]) == {0}:
+            kwargs["q0"] = X0[0]
+        else:
+            kwargs["start"] = X0
+    return PlanningProblem(robot, target, float(d["duration"]), kwargs, path)

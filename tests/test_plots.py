@@ -1,0 +1,155 @@
+"""Figures: what each one draws (data, limits, knots, labels) and that files are written whole."""
+
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+import pytest
+
+import casadi_interp as ci
+from casadi_interp import plots
+
+PNG = b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.fixture(scope="module")
+def result():
+    """A quick IRB-120 plan: a pose and twist reached by q* = (0.3, 0.2, -0.2, 0.1, 0.3, 0.2)."""
+    robot = ci.load_robot("irb120")
+    q = np.array([0.3, 0.2, -0.2, 0.1, 0.3, 0.2])
+    tw = robot.twist(q, 0.1 * q)
+    target = ci.Target.from_pose(robot.fk(q), tw[:3], tw[3:])
+    return ci.plan(robot, target, 2.0)
+
+
+def handmade_result(make_random_robot, order=2, intervals=3, seed=3):
+    """A PlanResult built by hand (no solver): a 3-joint robot with a prismatic joint."""
+    robot = make_random_robot(seed, n=3, prismatic=(1,))
+    rng = np.random.default_rng(seed)
+    start = np.zeros((order, 3))
+    start[0] = [0.1, 0.05, -0.1]
+    traj = ci.Trajectory(1.5, start, rng.normal(size=(intervals, 3)), robot=robot)
+    T = robot.fk(traj.position(1.5)[0])
+    target = ci.Target.from_pose(T)
+    return ci.PlanResult(
+        success=True, status="solved", violations=(), loss=1e-20, iterations=3,
+        solve_time=0.01, build_time=0.1, loss_history=np.array([1.0, 1e-3, 0.0, 1e-20]),
+        controls=traj.controls, trajectory=traj, target=target, robot=robot,
+    )  # fmt: skip
+
+
+def test_plot_cost_draws_the_loss_history_on_a_log_axis(result):
+    fig = plots.plot_cost(result)
+    (ax,) = fig.axes
+    assert ax.get_yscale() == "log"
+    (line,) = [ln for ln in ax.get_lines() if ln.get_label().startswith("loss")]
+    np.testing.assert_array_equal(line.get_ydata(), result.loss_history)
+    np.testing.assert_array_equal(line.get_xdata(), np.arange(len(result.loss_history)))
+    assert "iteration" in ax.get_xlabel() and ax.get_title()
+    assert ax.get_legend() is not None
+
+
+def test_plot_cost_into_a_given_axes_and_with_a_zero_loss(make_random_robot):
+    from matplotlib.figure import Figure
+
+    fig = Figure()
+    ax = fig.add_subplot()
+    res = handmade_result(make_random_robot)
+    assert plots.plot_cost(res, ax=ax) is fig
+    y = ax.get_lines()[0].get_ydata()
+    assert np.all(y > 0)  # the exact 0 is floored onto the log axis, not dropped
+
+
+def test_plot_cost_shows_a_kept_seed_history_first(make_random_robot):
+    import dataclasses
+
+    res = handmade_result(make_random_robot)
+    res = dataclasses.replace(res, extras={"stage1_loss_history": [10.0, 1.0, 0.1]})
+    ax = plots.plot_cost(res).axes[0]
+    seed, main = [ln for ln in ax.get_lines() if ln.get_linestyle() == "-"]
+    np.testing.assert_array_equal(seed.get_xdata(), [0, 1, 2])
+    np.testing.assert_array_equal(main.get_xdata(), 3 + np.arange(len(res.loss_history)))
+
+
+def test_plot_joints_has_u_derivatives_and_torque_per_joint(result):
+    traj, robot = result.trajectory, result.robot
+    fig = plots.plot_joints(result)
+    rows, m = traj.order + 2, traj.dof
+    axes = np.array(fig.axes).reshape(rows, m)
+    ylabels = [a.get_ylabel() for a in axes[:, 0]]
+    assert ylabels[0].startswith("$u = q^{(4)}$") and "rad/s$^{4}$" in ylabels[0]
+    assert "[rad/s]" in ylabels[-3] and ylabels[-2] == "$q$ [rad]" and "N m" in ylabels[-1]
+    assert all(a.get_xlabel() == "t [s]" for a in axes[-1])
+    t = traj.dense_times(80, 200.0)
+    for j in range(m):
+        # the curves are the trajectory: q row and τ row
+        (q_line,) = [ln for ln in axes[-2, j].get_lines() if ln.get_color() == "tab:blue"]
+        np.testing.assert_allclose(q_line.get_ydata(), traj.position(t)[:, j])
+        (tau_line,) = [ln for ln in axes[-1, j].get_lines() if ln.get_color() == "tab:green"]
+        np.testing.assert_allclose(tau_line.get_ydata(), traj.torques(t)[:, j], rtol=1e-12)
+        # knot lines: one per inner knot on every axes
+        knots = [ln for ln in axes[0, j].get_lines() if ln.get_linestyle() == ":"]
+        np.testing.assert_allclose(sorted(ln.get_xdata()[0] for ln in knots),
+                                   traj.knot_times[1:-1])  # fmt: skip
+    # joint 2 moves close to its position limits (drawn red dashed at q_min and q_max)
+    limits = [ln.get_ydata()[0] for ln in axes[-2, 1].get_lines() if ln.get_linestyle() == "--"]
+    if limits:
+        assert set(np.round(limits, 9)) <= {round(robot.q_min[1], 9), round(robot.q_max[1], 9)}
+    texts = " ".join(t.get_text() for a in axes[-3:].ravel() for t in a.texts)
+    assert "of limit" in texts or "off scale" in texts
+
+
+def test_plot_joints_units_of_a_prismatic_joint_and_low_order(make_random_robot):
+    res = handmade_result(make_random_robot, order=2)
+    fig = plots.plot_joints(res)
+    axes = np.array(fig.axes).reshape(4, 3)
+    assert "rad" in axes[1, 0].get_ylabel()
+    # column 2 is prismatic: labels are per row (first column), the data is in metres
+    q_line = [ln for ln in axes[2, 1].get_lines() if ln.get_color() == "tab:blue"][0]
+    t = res.trajectory.dense_times(80, 200.0)
+    np.testing.assert_allclose(q_line.get_ydata(), res.trajectory.position(t)[:, 1])
+    assert fig.get_suptitle().startswith(res.robot.name)
+
+
+def test_plot_path_follows_fk_and_draws_target_arrows(result):
+    fig = plots.plot_path(result)
+    ax = fig.axes[0]
+    assert ax.name == "3d"
+    lines = {ln.get_label(): ln for ln in ax.get_lines()}
+    path = lines["end-effector path"]
+    x, y, z = path.get_data_3d()
+    t = np.linspace(0, result.trajectory.duration, len(x))
+    expect = np.array([result.robot.fk(q)[:3, 3] for q in result.trajectory.position(t[::40])])
+    np.testing.assert_allclose(np.c_[x, y, z][::40], expect, atol=1e-12)
+    np.testing.assert_allclose([x[-1], y[-1], z[-1]], result.target.position, atol=1e-9)
+    labels = [h.get_label() for h in ax.collections]
+    assert any(lab.startswith("target linear velocity") for lab in labels)
+    assert any(lab.startswith("target angular velocity") for lab in labels)
+    assert (ax.get_xlabel(), ax.get_ylabel(), ax.get_zlabel()) == ("x [m]", "y [m]", "z [m]")
+    assert "end-effector path" in fig.get_suptitle()
+
+
+def test_skeleton_ends_at_the_flange(make_random_robot):
+    robot = make_random_robot(5, n=4, base_tool=True)
+    q = np.random.default_rng(0).uniform(-1, 1, 4)
+    pts = np.asarray(plots._skeleton_fn(robot)(q))
+    np.testing.assert_allclose(pts[:, -1], robot.fk(q)[:3, 3], atol=1e-12)
+    np.testing.assert_allclose(pts[:, 0], robot.base[:3, 3], atol=1e-12)
+
+
+def test_save_figures_writes_three_pngs_atomically(result, tmp_path):
+    out = tmp_path / "figs"
+    written = plots.save_figures(result, out)
+    assert [p.name for p in written] == list(plots.FIGURES)
+    for p in written:
+        assert p.read_bytes()[:8] == PNG
+    assert sorted(p.name for p in out.iterdir()) == sorted(plots.FIGURES)  # no temp files left
+
+
+def test_figures_stay_out_of_pyplot(result):
+    """Figures are built on the Agg canvas directly: no pyplot figure manager, no GUI."""
+    fig = plots.plot_cost(result)
+    assert type(fig.canvas).__name__ == "FigureCanvasAgg"
+    if "matplotlib.pyplot" in sys.modules:
+        assert sys.modules["matplotlib.pyplot"].get_fignums() == []

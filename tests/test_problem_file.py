@@ -1,0 +1,300 @@
+"""Problem files (TOML): parsing, units, validation messages, overrides, the shipped examples."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+import casadi_interp as ci
+from casadi_interp.problem_file import (
+    TARGET_KEYS,
+    TOP_KEYS,
+    PlanningProblem,
+    load_problem,
+    problem_from_dict,
+    read_toml,
+)
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+TABLE4 = """
+robot = "irb120"
+duration = 2.0
+
+[target]
+position = [-0.0813, 0.2866, 0.1322]
+euler = [0.0382, -0.3131, -1.9557]
+euler_seq = "XYZ"
+linear_velocity = [-0.1532, 0.1648, 0.1582]
+angular_velocity = [0.1769, 0.0309, 0.0487]
+"""
+
+# a 3-joint DH robot whose second joint is prismatic (angle units must not touch it)
+PRISMATIC_ROBOT = """
+name = "rpr"
+angle_unit = "deg"
+[[joints]]
+d = 0.3
+a = 0.0
+alpha = 90.0
+q_min = -170.0
+q_max = 170.0
+v_max = 100.0
+tau_max = 50.0
+mass = 1.0
+inertia = [[0.01, 0, 0], [0, 0.01, 0], [0, 0, 0.01]]
+[[joints]]
+type = "prismatic"
+d = 0.1
+a = 0.0
+alpha = -90.0
+q_min = 0.0
+q_max = 0.5
+v_max = 0.5
+tau_max = 100.0
+mass = 1.0
+inertia = [[0.01, 0, 0], [0, 0.01, 0], [0, 0, 0.01]]
+[[joints]]
+d = 0.0
+a = 0.2
+alpha = 0.0
+q_min = -170.0
+q_max = 170.0
+v_max = 100.0
+tau_max = 20.0
+mass = 0.5
+inertia = [[0.01, 0, 0], [0, 0.01, 0], [0, 0, 0.01]]
+"""
+
+
+def write(tmp_path: Path, text: str, name: str = "problem.toml") -> Path:
+    p = tmp_path / name
+    p.write_text(textwrap.dedent(text))
+    return p
+
+
+def test_table4_file_gives_the_paper_target(tmp_path):
+    prob = load_problem(write(tmp_path, TABLE4))
+    ref = ci.paper_target()
+    assert isinstance(prob, PlanningProblem)
+    assert prob.robot.name == "irb120" and prob.duration == 2.0
+    np.testing.assert_allclose(prob.target.pose, ref.pose, atol=1e-15)
+    np.testing.assert_allclose(prob.target.twist, ref.twist, atol=1e-15)
+    assert dict(prob.plan_kwargs) == {}  # defaults left to ci.plan
+
+
+def test_problem_is_frozen_and_its_options_read_only(tmp_path):
+    prob = load_problem(write(tmp_path, "order = 4\n" + TABLE4))
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        prob.duration = 3.0
+    with pytest.raises(TypeError):
+        prob.plan_kwargs["order"] = 5
+
+
+def test_options_and_start_state_are_passed_through(tmp_path):
+    text = TABLE4.replace(
+        "duration = 2.0",
+        'duration = 1.5\norder = 3\nintervals = 5\nsolver = "sqpmethod"\n'
+        'formulation = "paper"\nconstraint_points = 0\nsmoothness = "jounce"',
+    )
+    text += "\n[start]\nq = [0.1, 0.2, 0.3, 0, 0, 0]\nqd = [0.01, 0, 0, 0, 0, 0.02]\n"
+    prob = load_problem(write(tmp_path, text))
+    kw = dict(prob.plan_kwargs)
+    start = kw.pop("start")
+    assert kw == {"order": 3, "intervals": 5, "solver": "sqpmethod", "formulation": "paper",
+                  "constraint_points": 0, "smoothness": "jounce"}  # fmt: skip
+    assert prob.duration == 1.5
+    np.testing.assert_array_equal(start, [[0.1, 0.2, 0.3, 0, 0, 0], [0.01, 0, 0, 0, 0, 0.02],
+                                          [0] * 6])  # fmt: skip
+
+
+def test_start_q_alone_becomes_q0(tmp_path):
+    prob = load_problem(write(tmp_path, TABLE4 + "\n[start]\nq = [0.1, 0, 0, 0, 0, 0]\n"))
+    np.testing.assert_array_equal(prob.plan_kwargs["q0"], [0.1, 0, 0, 0, 0, 0])
+    assert "start" not in prob.plan_kwargs
+
+
+def test_angle_unit_deg_converts_angles_only(tmp_path):
+    """deg applies to start q (revolute joints only), euler/rpy and angular velocity; not to
+    position, linear velocity or a prismatic joint's q."""
+    (tmp_path / "rpr.toml").write_text(PRISMATIC_ROBOT)
+    text = """
+    robot = "rpr.toml"
+    duration = 2.0
+    angle_unit = "deg"
+    [start]
+    q = [90, 0.25, -45]
+    qd = [10, 0.1, 0]
+    [target]
+    position = [0.1, 0.2, 0.3]
+    rpy = [10, 20, 30]
+    linear_velocity = [0.1, 0.0, 0.0]
+    angular_velocity = [0, 0, 180]
+    """
+    prob = load_problem(write(tmp_path, text))
+    start = prob.plan_kwargs["start"]
+    np.testing.assert_allclose(start[0], [math.pi / 2, 0.25, -math.pi / 4])
+    np.testing.assert_allclose(start[1], [math.radians(10), 0.1, 0])
+    R = Rotation.from_euler("xyz", np.radians([10, 20, 30])).as_matrix()
+    np.testing.assert_allclose(prob.target.orientation, R, atol=1e-12)
+    np.testing.assert_allclose(prob.target.angular_velocity, [0, 0, math.pi])
+    np.testing.assert_allclose(prob.target.linear_velocity, [0.1, 0, 0])
+    np.testing.assert_allclose(prob.target.position, [0.1, 0.2, 0.3])
+
+
+def test_quat_and_matrix_orientations(tmp_path):
+    R = Rotation.from_euler("z", 0.5).as_matrix()
+    w, z = math.cos(0.25), math.sin(0.25)
+    base = 'robot = "irb120"\nduration = 2.0\n[target]\nposition = [0.3, 0.1, 0.4]\n'
+    p1 = load_problem(write(tmp_path, base + f"quat = [{w!r}, 0, 0, {z!r}]\n", "a.toml"))
+    p2 = load_problem(write(tmp_path, base + f"orientation = {R.tolist()}\n", "b.toml"))
+    np.testing.assert_allclose(p1.target.orientation, R, atol=1e-12)
+    np.testing.assert_allclose(p2.target.orientation, R, atol=1e-12)
+
+
+def test_relative_robot_path_is_resolved_against_the_file(tmp_path, monkeypatch):
+    sub = tmp_path / "problems"
+    sub.mkdir()
+    (tmp_path / "rpr.toml").write_text(PRISMATIC_ROBOT)
+    text = 'robot = "../rpr.toml"\nduration = 1.0\n[target]\nposition = [0.1, 0.1, 0.3]\n'
+    p = write(sub, text)
+    monkeypatch.chdir(tmp_path.parent)  # somewhere else entirely
+    assert load_problem(p).robot.name == "rpr"
+
+
+def test_examples_load(monkeypatch, tmp_path):
+    monkeypatch.chdir(tmp_path)
+    table4 = load_problem(EXAMPLES / "irb120_table4.toml")
+    np.testing.assert_allclose(table4.target.pose, ci.paper_target().pose, atol=1e-15)
+    np.testing.assert_allclose(table4.target.twist, ci.paper_target().twist, atol=1e-15)
+    ur5 = load_problem(EXAMPLES / "ur5.toml")
+    assert ur5.robot.dof == 6 and ur5.robot.source["kind"] == "urdf"
+    np.testing.assert_allclose(ur5.plan_kwargs["q0"], np.radians([0, -90, 90, -90, -90, 0]))
+    np.testing.assert_allclose(ur5.target.angular_velocity, np.radians([-0.474, 6.827, 5.149]))
+
+
+# ---- errors ----------------------------------------------------------------------------
+def test_toml_syntax_error_names_line_and_column(tmp_path):
+    p = write(tmp_path, 'robot = "irb120"\nduration = 2.0\nintervals = = 6\n')
+    with pytest.raises(ci.InputError, match=r"line 3, column \d+") as e:
+        read_toml(p)
+    assert "problem.toml" in str(e.value) and "syntax" in str(e.value)
+
+
+def test_missing_file(tmp_path):
+    with pytest.raises(ci.InputError, match="cannot read"):
+        load_problem(tmp_path / "nope.toml")
+
+
+@pytest.mark.parametrize(
+    "text, bad, table, valid",
+    [("colour = 3\n" + TABLE4, "colour", "", TOP_KEYS),
+     (TABLE4.replace("[target]", "[target]\nspeed = 1"), "speed", "target", TARGET_KEYS),
+     (TABLE4 + "\n[start]\nqq = [0]\n", "qq", "start", ("q", "qd", "qdd"))],
+)  # fmt: skip
+def test_unknown_key_is_named_with_the_valid_keys(tmp_path, text, bad, table, valid):
+    with pytest.raises(ci.InputError) as e:
+        load_problem(write(tmp_path, text))
+    msg = str(e.value)
+    assert f"unknown key {bad!r}" in msg and "problem.toml" in msg
+    assert all(k in msg for k in valid)
+    if table:
+        assert f"in [{table}]" in msg
+
+
+@pytest.mark.parametrize(
+    "old, new, err, words",
+    [("duration = 2.0", 'duration = "two"', ci.InputError, ["duration", "number", "'two'"]),
+     ("duration = 2.0", "duration = true", ci.InputError, ["duration", "number"]),
+     ("duration = 2.0", "duration = -1.0", ci.InputError, ["duration", "> 0"]),
+     ("duration = 2.0", "duration = 2.0\norder = 4.5", ci.InputError, ["order", "integer"]),
+     ("duration = 2.0", "duration = 2.0\nsolver = 3", ci.InputError, ["solver", "string"]),
+     ("duration = 2.0", 'duration = 2.0\nsolver = "cplex"', ci.InputError,
+      ["solver", "cplex", "ipopt"]),
+     ("duration = 2.0", 'duration = 2.0\nformulation = "magic"', ci.InputError,
+      ["formulation", "reach", "paper"]),
+     ("duration = 2.0", "duration = 2.0\nintervals = 2", ci.InputError, ["intervals", "order"]),
+     ("duration = 2.0", 'duration = 2.0\nangle_unit = "grad"', ci.InputError, ["angle_unit"]),
+     ("position = [-0.0813, 0.2866, 0.1322]", "position = [1.0, 2.0]", ci.TargetError,
+      ["target.position", "3 numbers"]),
+     ("position = [-0.0813, 0.2866, 0.1322]", 'position = ["a", "b", "c"]', ci.TargetError,
+      ["target.position", "[m]"]),
+     ('robot = "irb120"', 'robot = "irb9000"', ci.ModelError, ["irb9000", "irb120"]),
+     ('robot = "irb120"', 'robot = "missing.urdf"', ci.ModelError, ["missing.urdf", "exist"]),
+     ('robot = "irb120"', "robot = 7", ci.InputError, ["robot", "string"]),
+     ('robot = "irb120"', "", ci.InputError, ["missing", "robot"]),
+     ("duration = 2.0", "", ci.InputError, ["missing", "duration"]),
+     ("position = [-0.0813, 0.2866, 0.1322]", "", ci.TargetError, ["missing", "position"]),
+     ('euler_seq = "XYZ"', "rpy = [0.0, 0.0, 0.0]", ci.TargetError, ["euler", "rpy", "one"]),
+     ('euler_seq = "XYZ"', 'euler_seq = "ABC"', ci.TargetError, ["euler_seq", "ABC"]),
+     ("euler = [0.0382, -0.3131, -1.9557]", "", ci.TargetError, ["euler_seq", "euler"]),
+     ],
+)  # fmt: skip
+def test_bad_values_raise_clear_errors(tmp_path, old, new, err, words):
+    assert old in TABLE4
+    with pytest.raises(err) as e:
+        load_problem(write(tmp_path, TABLE4.replace(old, new)))
+    msg = str(e.value)
+    assert "problem.toml" in msg, msg
+    for w in words:
+        assert w in msg, (w, msg)
+
+
+def test_start_derivative_beyond_order_and_wrong_length(tmp_path):
+    with pytest.raises(ci.InputError, match=r"start\.qdd.*order 2"):
+        load_problem(write(tmp_path, "order = 2\nintervals = 4\n" + TABLE4
+                           + "\n[start]\nqdd = [0, 0, 0, 0, 0, 0]\n"))  # fmt: skip
+    with pytest.raises(ci.InputError, match=r"start\.q: expected 6 numbers"):
+        load_problem(write(tmp_path, TABLE4 + "\n[start]\nq = [0, 0, 0]\n"))
+
+
+def test_top_level_key_inside_a_table_gets_a_hint(tmp_path):
+    with pytest.raises(ci.InputError, match=r"'order' in \[target\].*before the first \["):
+        load_problem(write(tmp_path, TABLE4 + "order = 4\n"))
+
+
+def test_table_expected(tmp_path):
+    with pytest.raises(ci.InputError, match=r"\[target\] must be a table"):
+        load_problem(write(tmp_path, 'robot = "irb120"\nduration = 2.0\ntarget = 5\n'))
+
+
+# ---- overrides (what command-line flags use) -----------------------------------------------
+def test_overrides_replace_file_values(tmp_path):
+    p = write(tmp_path, TABLE4 + "\n[start]\nq = [0.1, 0, 0, 0, 0, 0]\nqd = [0, 0.1, 0, 0, 0, 0]\n")
+    prob = load_problem(p, {"duration": 3.0, "angle_unit": "deg", "order": 3,
+                            "target": {"position": [0.3, 0.1, 0.4], "rpy": [180, 0, 0]},
+                            "start": {"q": [10, 0, 0, 0, 0, 0]}})  # fmt: skip
+    assert prob.duration == 3.0 and prob.plan_kwargs["order"] == 3
+    np.testing.assert_allclose(prob.target.position, [0.3, 0.1, 0.4])
+    np.testing.assert_allclose(prob.target.orientation, np.diag([1, -1, -1]), atol=1e-12)
+    # the file's velocities stay (its units: rad/s), its euler angles are gone
+    np.testing.assert_allclose(prob.target.angular_velocity, [0.1769, 0.0309, 0.0487])
+    start = prob.plan_kwargs["start"]
+    np.testing.assert_allclose(start[0], np.radians([10, 0, 0, 0, 0, 0]))  # override, in deg
+    np.testing.assert_allclose(start[1], [0, 0.1, 0, 0, 0, 0])  # file, in rad
+
+
+def test_override_errors_name_the_command_line(tmp_path):
+    with pytest.raises(ci.InputError, match="command line: duration"):
+        load_problem(write(tmp_path, TABLE4), {"duration": "x"})
+    with pytest.raises(ci.ModelError, match="command line: robot 'nope'"):
+        load_problem(write(tmp_path, TABLE4), {"robot": "nope"})
+
+
+def test_override_robot_drops_file_base_and_tip(tmp_path):
+    data = {"robot": "some.urdf", "base": "b", "tip": "t", "duration": 2.0,
+            "target": {"position": [0.3, 0.1, 0.4]}}  # fmt: skip
+    prob = problem_from_dict(data, tmp_path, "test", overrides={"robot": "irb120"})
+    assert prob.robot.name == "irb120"
+
+
+def test_flags_only_without_file():
+    prob = load_problem(None, {"robot": "irb120", "duration": 1.0,
+                               "target": {"position": [0.3, 0.1, 0.4]}})  # fmt: skip
+    assert prob.duration == 1.0 and prob.path is None
+    np.testing.assert_array_equal(prob.target.orientation, np.eye(3))
