@@ -191,7 +191,7 @@ class Planner:
         traj = Trajectory(T, X0, x.reshape(s.intervals, -1))
         end = traj.knots[-1].copy()
         end[2:] = 0.0
-        return end, float(problem.loss_fn(x, p)), info["iterations"], bt
+        return end, float(problem.loss_fn(x, p)), info, bt
 
     def plan(self, target: Target, duration: float = 2.0, q0=None, start=None,
              raise_on_failure: bool = True) -> PlanResult:  # fmt: skip
@@ -209,6 +209,7 @@ class Planner:
         attempts, best = [], None
         total_iters, history = 0, []
         prev_x = None
+        stage1_history: list = []
 
         def rng(i):
             return np.random.default_rng(1000 + i)
@@ -220,10 +221,11 @@ class Planner:
             t0 = time.perf_counter()
             note = {}
             if init == "paper":
-                end, l1, it1, bt1 = self._paper_end_state(X0, target, T, rng)
+                end, l1, info1, bt1 = self._paper_end_state(X0, target, T, rng)
                 build_time += bt1
-                total_iters += it1
+                total_iters += info1["iterations"]
                 note["stage1_loss"] = l1
+                stage1_history = info1["loss_history"]
                 x0 = seed.steer_controls(s.order, s.intervals, X0, end, T).ravel()
             elif init == "ik":
                 q_star = seed.ik(robot, target, rng(7), q_ref=X0[0])
@@ -278,7 +280,8 @@ class Planner:
             errors={"position": chk.position_error, "rotation": chk.rotation_error,
                     "twist": chk.twist_error},
             max_ratio=chk.max_ratio, attempts=tuple(attempts),
-            extras={"attempt": name, "solver_status": info["status"],
+            extras={"attempt": name, "stage1_loss_history": stage1_history,
+                    "solver_status": info["status"],
                     "dense_samples": chk.n_samples, "final_spec": spec.__dict__},
         )  # fmt: skip
         if not ok and raise_on_failure:

@@ -19,7 +19,6 @@ EXPAND = True
 SOLVERS = {
     "ipopt": "Ipopt, exact Hessian of the Lagrangian (default)",
     "ipopt-lbfgs": "Ipopt, limited-memory quasi-Newton Hessian (the paper's method)",
-    "sqpmethod": "CasADi sqpmethod, exact Hessian, qrqp QP solver",
     "slsqp": "SciPy SLSQP fed CasADi's exact gradients and constraint Jacobians",
 }
 
@@ -70,8 +69,8 @@ class _LossRecorder(ca.Callback):
 class NlpsolBackend:
     """Ipopt / sqpmethod through casadi.nlpsol on the problem's expressions (expanded to SX)."""
 
-    def __init__(self, problem, solver: str, verbose: bool = False, max_iter: int = 500,
-                 max_cpu_time: float = 60.0):  # fmt: skip
+    def __init__(self, problem, solver: str, verbose: bool = False, max_iter: int = 200,
+                 max_cpu_time: float = 20.0):  # fmt: skip
         t0 = time.perf_counter()
         self.problem, self.name = problem, solver
         self.recorder = _LossRecorder(problem)
