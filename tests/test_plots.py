@@ -45,7 +45,9 @@ def test_plot_cost_draws_the_loss_history_on_a_log_axis(result):
     assert ax.get_yscale() == "log"
     (line,) = [ln for ln in ax.get_lines() if ln.get_label().startswith("loss")]
     np.testing.assert_array_equal(line.get_ydata(), result.loss_history)
-    np.testing.assert_array_equal(line.get_xdata(), np.arange(len(result.loss_history)))
+    offset = len(result.extras.get("stage1_loss_history", ()))  # the seeding solve comes first
+    n = len(result.loss_history)
+    np.testing.assert_array_equal(line.get_xdata(), np.arange(offset, offset + n))
     assert "iteration" in ax.get_xlabel() and ax.get_title()
     assert ax.get_legend() is not None
 

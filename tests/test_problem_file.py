@@ -99,14 +99,14 @@ def test_problem_is_frozen_and_its_options_read_only(tmp_path):
 def test_options_and_start_state_are_passed_through(tmp_path):
     text = TABLE4.replace(
         "duration = 2.0",
-        'duration = 1.5\norder = 3\nintervals = 5\nsolver = "sqpmethod"\n'
+        'duration = 1.5\norder = 3\nintervals = 5\nsolver = "ipopt-lbfgs"\n'
         'formulation = "paper"\nconstraint_points = 0\nsmoothness = "jounce"',
     )
     text += "\n[start]\nq = [0.1, 0.2, 0.3, 0, 0, 0]\nqd = [0.01, 0, 0, 0, 0, 0.02]\n"
     prob = load_problem(write(tmp_path, text))
     kw = dict(prob.plan_kwargs)
     start = kw.pop("start")
-    assert kw == {"order": 3, "intervals": 5, "solver": "sqpmethod", "formulation": "paper",
+    assert kw == {"order": 3, "intervals": 5, "solver": "ipopt-lbfgs", "formulation": "paper",
                   "constraint_points": 0, "smoothness": "jounce"}  # fmt: skip
     assert prob.duration == 1.5
     np.testing.assert_array_equal(start, [[0.1, 0.2, 0.3, 0, 0, 0], [0.01, 0, 0, 0, 0, 0.02],
