@@ -170,7 +170,7 @@ class Planner:
         errata item 7) until the paper's loss is ~0; the best run is kept."""
         best, iters = None, 0
         for trial in range(trials):
-            x, info = backend.solve(rng(trial).standard_normal(problem.n_x), p)
+            x, info = backend.solve(0.3 * rng(trial).standard_normal(problem.n_x), p)
             iters += info["iterations"]
             loss = float(problem.loss_fn(x, p))
             if best is None or loss < best[0]:
@@ -226,6 +226,11 @@ class Planner:
                 total_iters += info1["iterations"]
                 note["stage1_loss"] = l1
                 stage1_history = info1["loss_history"]
+                if l1 > 1e-8:  # eq. (12) stalled in a local minimum: its end state is no goal
+                    status = f"stage 1 stalled at loss {l1:.2e}"
+                    attempts.append({"name": name, "status": status, "success": False,
+                                     "iterations": info1["iterations"]})  # fmt: skip
+                    continue
                 x0 = seed.steer_controls(s.order, s.intervals, X0, end, T).ravel()
             elif init == "ik":
                 q_star = seed.ik(robot, target, rng(7), q_ref=X0[0])
@@ -238,7 +243,9 @@ class Planner:
                 if s.order >= 2:
                     end[1] = seed.end_velocity(robot, q_star, target.twist)
                 x0 = seed.steer_controls(s.order, s.intervals, X0, end, T).ravel()
-            elif init == "best" and prev_x is not None:
+            elif init == "best":
+                if best is None or not best[5].target_reached:
+                    continue  # refining limits only helps a plan that reaches the target
                 x0 = prev_x
             else:
                 x0 = None
@@ -284,8 +291,10 @@ class Planner:
                     "solver_status": info["status"],
                     "dense_samples": chk.n_samples, "final_spec": spec.__dict__},
         )  # fmt: skip
-        if not ok and raise_on_failure:
-            raise self._error(res, T)
+        if not ok:
+            res.extras["diagnosis"] = self._diagnose(X0, target, T)
+            if raise_on_failure:
+                raise self._error(res, T)
         return res
 
     @staticmethod
@@ -296,29 +305,65 @@ class Planner:
             return "limits_violated"
         return "solver_failed:" + info["status"]
 
+    def _diagnose(self, X0, target, T) -> dict:
+        """Why a plan failed, from the smoothest trajectory that reaches an IK solution of the
+        target in T with limits ignored: what it breaks, and a duration at which it does not."""
+        robot, s = self.robot, self.spec
+        q_star = seed.ik(robot, target, np.random.default_rng(7), q_ref=X0[0])
+        if q_star is None:
+            return {"ik": False}
+        end = np.zeros_like(X0)
+        end[0] = q_star
+        if s.order >= 2:
+            end[1] = seed.end_velocity(robot, q_star, target.twist)
+        out: dict = {"ik": True, "q_star": q_star.tolist(), "binding": [], "duration": None}
+        for f in (1.0, 1.25, 1.5, 2.0, 3.0, 4.0, 6.0, 8.0, 12.0, 16.0):
+            U = seed.steer_controls(s.order, s.intervals, X0, end, T * f)
+            chk = verify.check(Trajectory(T * f, X0, U, robot=robot), robot, target, 20, 200.0)
+            if f == 1.0:
+                worst = sorted(chk.violations, key=lambda v: -v.ratio)[:4]
+                out["binding"] = [(v.joint_index, v.joint, v.quantity, v.ratio) for v in worst]
+            if not chk.violations:
+                out["duration"] = T * f
+                break
+        return out
+
     @staticmethod
     def _error(res: PlanResult, T: float) -> PlanningError:
-        if res.violations:
-            worst = sorted(res.violations, key=lambda v: -v.ratio)[:4]
-            binding = "; ".join(
-                f"joint {v.joint_index + 1} ({v.joint}) {v.quantity} {v.ratio:.2f}× its limit"
-                for v in worst
-            )
-            r = max(v.ratio for v in res.violations)
-            suggest = T * max(1.2, math.sqrt(r) * 1.1)
-            msg = (
-                f"no trajectory within limits found in T = {T:g} s ({res.status}); binding"
-                f" limits: {binding}. Try a longer duration (e.g. {suggest:.2g} s or more)."
-            )
-            return InfeasibleError(msg, res)
-        e = res.errors
-        return PlanningError(
-            f"planning failed ({res.status}): final position error {e['position']:.2e} m,"
-            f" rotation error {e['rotation']:.2e}, twist error {e['twist']:.2e} after"
-            f" {res.iterations} iterations; attempts: {[a['name'] for a in res.attempts]}."
-            " The target may be unreachable within the joint limits, or need a longer duration.",
-            res,
+        diag = res.extras.get("diagnosis", {})
+        binding = [(v.joint_index, v.joint, v.quantity, v.ratio) for v in res.violations]
+        if not res.violations or not res.errors or res.status == "target_not_reached":
+            binding = diag.get("binding") or binding
+        text = "; ".join(
+            f"joint {j + 1} ({nm}) {qty} {r:.2f}× its limit"
+            for j, nm, qty, r in sorted(binding, key=lambda b: -b[3])[:4]
         )
+        if diag.get("duration"):
+            hint = f"Try a longer duration (e.g. {diag['duration']:.3g} s or more)."
+        elif binding:
+            r = max(b[3] for b in binding)
+            hint = f"Try a longer duration (e.g. {T * max(1.5, math.sqrt(r) * 1.2):.3g} s or more)."
+        else:
+            hint = "Try a longer duration or another start state."
+        e = res.errors
+        where = (
+            f"final position error {e['position']:.2e} m, rotation error {e['rotation']:.2e},"
+            f" twist error {e['twist']:.2e}"
+        )
+        if diag and not diag.get("ik", True):
+            return PlanningError(
+                f"planning failed ({res.status}): {where}; no IK solution of the target pose"
+                " within the joint limits was found either: the pose is probably unreachable"
+                " within the limits.",
+                res,
+            )
+        if binding:
+            return InfeasibleError(
+                f"no trajectory within limits found in T = {T:g} s ({res.status}; {where});"
+                f" binding limits: {text}. {hint}",
+                res,
+            )
+        return PlanningError(f"planning failed ({res.status}): {where}. {hint}", res)
 
 
 def plan(robot: Robot, target: Target, duration: float = 2.0, q0=None, start=None,
