@@ -291,10 +291,9 @@ class Planner:
                     "solver_status": info["status"],
                     "dense_samples": chk.n_samples, "final_spec": spec.__dict__},
         )  # fmt: skip
-        if not ok:
+        if not ok and raise_on_failure:
             res.extras["diagnosis"] = self._diagnose(X0, target, T)
-            if raise_on_failure:
-                raise self._error(res, T)
+            raise self._error(res, T)
         return res
 
     @staticmethod

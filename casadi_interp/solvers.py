@@ -5,6 +5,8 @@ Each back-end is built once per problem and solved many times: ``solve(x0, p)`` 
 
 from __future__ import annotations
 
+import contextlib
+import io
 import logging
 import time
 
@@ -19,6 +21,7 @@ EXPAND = True
 SOLVERS = {
     "ipopt": "Ipopt, exact Hessian of the Lagrangian (default)",
     "ipopt-lbfgs": "Ipopt, limited-memory quasi-Newton Hessian (the paper's method)",
+    "sqp-gn": "CasADi sqpmethod (qpOASES) with a Gauss–Newton Hessian of the objective",
     "slsqp": "SciPy SLSQP fed CasADi's exact gradients and constraint Jacobians",
 }
 
@@ -31,6 +34,17 @@ def list_solvers() -> list[str]:
 def check_solver(name: str) -> None:
     if name not in SOLVERS:
         raise SolverError(f"solver: {name!r} is not known; valid: {list_solvers()}")
+
+
+@contextlib.contextmanager
+def _quiet_stdout(active: bool):
+    """Silence what qpOASES prints (a licence banner per instance, whatever its printLevel):
+    CasADi routes its plug-ins' output through Python's sys.stdout."""
+    if not active:
+        yield
+        return
+    with contextlib.redirect_stdout(io.StringIO()):
+        yield
 
 
 class _LossRecorder(ca.Callback):
@@ -66,6 +80,22 @@ class _LossRecorder(ca.Callback):
         return [0]
 
 
+def gn_hessian(problem) -> ca.Function:
+    """Gauss–Newton Hessian of the Lagrangian: constraint curvature dropped; for the paper's
+    least-squares loss (eq. 12) 2 JᵣᵀJᵣ (+1e-8 I, as JᵣᵀJᵣ has rank 12 of k·m), for the
+    smoothness objectives their (constant) Hessian."""
+    x, p, f = problem.nlp["x"], problem.nlp["p"], problem.nlp["f"]
+    lam_f = ca.MX.sym("lam_f")
+    lam_g = ca.MX.sym("lam_g", problem.lbg.size)
+    if problem.spec.formulation == "paper":
+        Jr = ca.jacobian(problem.residual, x)
+        H = 2 * ca.mtimes(Jr.T, Jr) + 1e-8 * ca.DM.eye(problem.n_x)
+    else:
+        H = ca.hessian(f, x)[0]
+    return ca.Function("nlp_hess_l", [x, p, lam_f, lam_g], [lam_f * H],
+                       ["x", "p", "lam_f", "lam_g"], ["hess_gamma_x_x"])  # fmt: skip
+
+
 class NlpsolBackend:
     """Ipopt / sqpmethod through casadi.nlpsol on the problem's expressions (expanded to SX)."""
 
@@ -85,17 +115,21 @@ class NlpsolBackend:
             self.solver = ca.nlpsol("nlp", "ipopt", problem.nlp, {**common, "ipopt": ip})
         else:
             opts = {**common, "max_iter": max_iter, "tol_pr": 1e-10, "tol_du": 1e-10,
-                    "qpsol": "qrqp", "print_header": verbose, "print_iteration": verbose,
+                    "qpsol": "qpoases", "print_header": verbose, "print_iteration": verbose,
                     "print_status": verbose, "error_on_fail": False,
-                    "qpsol_options": {"print_iter": False, "print_header": False,
+                    "hess_lag": gn_hessian(problem),
+                    "qpsol_options": {"printLevel": "tabular" if verbose else "none",
                                       "error_on_fail": False}}  # fmt: skip
-            self.solver = ca.nlpsol("nlp", "sqpmethod", problem.nlp, opts)
+            with _quiet_stdout(not verbose):
+                self.solver = ca.nlpsol("nlp", "sqpmethod", problem.nlp, opts)
+        self.quiet = solver == "sqp-gn" and not verbose
         self.build_time = time.perf_counter() - t0
 
     def solve(self, x0: np.ndarray, p: np.ndarray):
         self.recorder.p, self.recorder.history = p, []
         try:
-            sol = self.solver(x0=x0, p=p, lbg=self.problem.lbg, ubg=self.problem.ubg)
+            with _quiet_stdout(self.quiet):
+                sol = self.solver(x0=x0, p=p, lbg=self.problem.lbg, ubg=self.problem.ubg)
         except RuntimeError as e:  # evaluation errors (NaN) end the attempt, not the program
             log.debug("solver raised: %s", e)
             return np.asarray(x0, float), {"status": "solver_error", "solved": False,

@@ -235,7 +235,21 @@ def test_too_short_duration_names_binding_limits(irb):
 
 
 def test_unknown_solver_lists_valid():
-    assert {"ipopt", "ipopt-lbfgs", "slsqp"} <= set(ci.list_solvers())
+    assert {"ipopt", "ipopt-lbfgs", "sqp-gn", "slsqp"} <= set(ci.list_solvers())
+
+
+def test_gauss_newton_sqp_solves_the_paper_problem(irb, capfd):
+    """sqp-gn reaches the paper's loss on Table IV (knots only) and prints nothing."""
+    res = ci.plan(irb, ci.paper_target(), 2.0, solver="sqp-gn", formulation="paper",
+                  constraint_points=0, raise_on_failure=False)  # fmt: skip
+    assert res.loss <= 6.27e-12 and res.iterations <= 60
+    assert capfd.readouterr().out == ""
+
+
+def test_gauss_newton_sqp_plans_table4(irb, pin_irb):
+    res = ci.plan(irb, ci.paper_target(), 2.0, solver="sqp-gn")
+    assert res.success
+    assert_within_limits_pinocchio(res, pin_irb, irb)
 
 
 def test_symbolic_graphs_are_casadi_functions(irb):
