@@ -83,8 +83,9 @@ def quintic(q0, q1, v1, T, t):
     return q, qd, qdd
 
 
-def witnessed_targets(robot, n, seed, duration=2.0, frac=0.8, vfrac=0.1):
-    """Targets FK(q*), J(q*) q̇* whose quintic from rest at zero respects every limit densely."""
+def witnessed_targets(robot, n, seed, duration=2.0, frac=0.8, vfrac=0.1, q_start=None):
+    """Targets FK(q*), J(q*) q̇* whose quintic from rest at ``q_start`` (default zero) respects
+    every limit densely."""
     import casadi_interp as ci
 
     rng = np.random.default_rng(seed)
@@ -96,7 +97,8 @@ def witnessed_targets(robot, n, seed, duration=2.0, frac=0.8, vfrac=0.1):
     while len(out) < n:
         qs = rng.uniform(mid - frac * half, mid + frac * half)
         vs = rng.uniform(-vfrac, vfrac, robot.dof) * robot.v_max
-        q, qd, qdd = quintic(np.zeros(robot.dof), qs, vs, duration, t)
+        q0 = np.zeros(robot.dof) if q_start is None else np.asarray(q_start, float)
+        q, qd, qdd = quintic(q0, qs, vs, duration, t)
         tau = np.asarray(rnea(q.T, qd.T, qdd.T)).T
         if np.any(q < robot.q_min) or np.any(q > robot.q_max):
             continue

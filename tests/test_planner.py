@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import casadi as ca
 import numpy as np
 import pytest
@@ -171,6 +173,18 @@ def test_ur5_urdf_plans_a_witnessed_target():
         res = ci.plan(ur5, target, 2.0, raise_on_failure=False)
         assert res.success, (res.status, res.attempts)
         T = ur5.fk(res.trajectory.position(2.0)[0])
+        assert np.linalg.norm(T[:3, 3] - target.position) < 1e-9
+
+
+def test_redundant_seven_joint_arm_from_a_non_zero_start():
+    """A 7-joint modified-DH arm (redundant), starting away from zero (its joint 4 excludes 0)."""
+    robot = ci.load_robot(Path(__file__).parent / "data" / "arm7_modified_dh.toml")
+    q0 = np.radians([0, -30, 0, -120, 0, 90, 45])
+    for target, _, _ in witnessed_targets(robot, 2, seed=5, frac=0.5, q_start=q0):
+        res = ci.plan(robot, target, 2.0, q0=q0, raise_on_failure=False)
+        assert res.success, (res.status, res.attempts)
+        assert np.allclose(res.trajectory.position(0.0)[0], q0, atol=0, rtol=0)
+        T = robot.fk(res.trajectory.position(2.0)[0])
         assert np.linalg.norm(T[:3, 3] - target.position) < 1e-9
 
 
