@@ -268,3 +268,18 @@ def test_gauss_newton_sqp_plans_table4(irb, pin_irb):
 
 def test_symbolic_graphs_are_casadi_functions(irb):
     assert isinstance(irb.symbolic["fk"], ca.Function)
+
+
+def test_optional_acceleration_limit_is_enforced_densely(irb, table4):
+    """An acceleration limit below the unconstrained plan's peak is met on the dense grid."""
+    import dataclasses
+
+    t = table4.trajectory.dense_times()
+    peak = np.abs(table4.trajectory.acceleration(t)).max()
+    a_max = 0.98 * peak
+    robot = dataclasses.replace(
+        irb, limits=dataclasses.replace(irb.limits, a_max=np.full(6, a_max))
+    )
+    res = ci.plan(robot, ci.paper_target(), 2.0)
+    assert res.success
+    assert np.abs(res.trajectory.acceleration(t)).max() <= a_max * (1 + 1e-6)
