@@ -1,5 +1,6 @@
 """casadi_interp: task-space goal → smooth, limit-respecting joint trajectory (CasADi + Ipopt)."""
 
+from . import codegen, plots
 from .dh import DHJoint, load_dh_toml, robot_from_dh
 from .errors import (
     CasadiInterpError,
@@ -25,6 +26,8 @@ from .verify import Violation
 __version__ = "0.1.0"
 
 __all__ = [
+    "codegen",
+    "plots",
     "CasadiInterpError",
     "CodegenError",
     "DHJoint",

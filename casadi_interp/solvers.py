@@ -112,7 +112,7 @@ class NlpsolBackend:
             if solver == "ipopt-lbfgs":
                 ip["hessian_approximation"] = "limited-memory"
                 ip["max_iter"] = max(max_iter, 3000)
-            self.solver = ca.nlpsol("nlp", "ipopt", problem.nlp, {**common, "ipopt": ip})
+            self.solver = self._nlpsol("ipopt", {**common, "ipopt": ip})
         else:
             opts = {**common, "max_iter": max_iter, "tol_pr": 1e-10, "tol_du": 1e-10,
                     "qpsol": "qpoases", "print_header": verbose, "print_iteration": verbose,
@@ -121,9 +121,14 @@ class NlpsolBackend:
                     "qpsol_options": {"printLevel": "tabular" if verbose else "none",
                                       "error_on_fail": False}}  # fmt: skip
             with _quiet_stdout(not verbose):
-                self.solver = ca.nlpsol("nlp", "sqpmethod", problem.nlp, opts)
+                self.solver = self._nlpsol("sqpmethod", opts)
         self.quiet = solver == "sqp-gn" and not verbose
         self.build_time = time.perf_counter() - t0
+
+    # ---- hook (codegen): codegen.CompiledBackend overrides this to load the NLP and its
+    # derivatives from generated C instead of the expressions; the options stay these
+    def _nlpsol(self, plugin: str, opts: dict) -> ca.Function:
+        return ca.nlpsol("nlp", plugin, self.problem.nlp, opts)
 
     def solve(self, x0: np.ndarray, p: np.ndarray):
         self.recorder.p, self.recorder.history = p, []
