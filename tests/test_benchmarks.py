@@ -1,0 +1,196 @@
+"""The benchmark scripts run and write what they promise; witnessed targets are truly witnessed."""
+
+from __future__ import annotations
+
+import csv
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import casadi_interp as ci
+
+from .oracles import UR5, PinIRB120, quintic
+
+BENCH = Path(__file__).resolve().parents[1] / "benchmarks"
+sys.path.insert(0, str(BENCH))
+
+import compare_solvers  # noqa: E402
+import random_targets  # noqa: E402
+
+
+def _run(*args, timeout=150):
+    env = {**os.environ, "PYTHONPATH": str(BENCH.parent)}
+    return subprocess.run(
+        [sys.executable, str(BENCH / "compare_solvers.py"), *args],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
+
+
+def test_compare_solvers_quick_writes_one_row_per_problem_and_solver(tmp_path):
+    """--quick with N = 1: CSV and markdown exist, have the expected columns, and hold exactly
+    one row per (problem, solver, backend), the conventional baseline included."""
+    robots = ["irb120"] + (["ur5"] if UR5.exists() else [])
+    proc = _run(
+        "--quick",
+        "--n",
+        "1",
+        "--repeats",
+        "1",
+        "--solvers",
+        "ipopt",
+        "--no-codegen",
+        "--robots",
+        *robots,
+        "--seed",
+        "3",
+        "--out",
+        str(tmp_path),
+    )
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    with open(tmp_path / "compare_solvers_quick.csv", newline="") as f:
+        reader = csv.DictReader(f)
+        assert reader.fieldnames == compare_solvers.COLUMNS
+        rows = list(reader)
+    problems = [("irb120", "table4"), ("irb120", "rand00")]
+    problems += [("ur5", "rand00")] if "ur5" in robots else []
+    keys = [(r["robot"], r["problem"], r["solver"], r["backend"]) for r in rows]
+    expected = {
+        (rb, p, s, b)
+        for rb, p in problems
+        for s, b in (("ik+quintic", "ik+quintic"), ("ipopt", "in-memory"))
+    }
+    assert len(keys) == len(set(keys)) and set(keys) == expected
+    for r in rows:
+        assert r["status"] not in ("", "error", "build error"), r
+        assert r["success"] in ("True", "False")
+        if r["solver"] == "ipopt":
+            assert int(r["iterations"]) > 0 and float(r["solve_median_s"]) > 0
+            assert float(r["jerk2_integral"]) > 0 and r["ratio_torque"] != ""
+    md = (tmp_path / "compare_solvers_quick.md").read_text()
+    for needle in (
+        "from the paper, another machine",
+        "## Summary per robot and solver",
+        "git commit",
+        "casadi",
+        "numpy",
+        "ik+quintic",
+        "**complete**",
+    ):
+        assert needle in md
+    assert (tmp_path / "compare_solvers_quick.png").stat().st_size > 1000
+
+
+@pytest.mark.parametrize("flag, name", [("--solvers", "nosuch"), ("--robots", "r2d2")])
+def test_unknown_names_give_one_line_and_exit_2(tmp_path, flag, name):
+    proc = _run(flag, name, "--out", str(tmp_path), timeout=60)
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and name in lines[0] and "valid:" in lines[0]
+    assert not any(tmp_path.iterdir())
+
+
+def _pin_ur5():
+    pin = pytest.importorskip("pinocchio")
+    model = pin.buildModelFromUrdf(str(UR5))
+    data = model.createData()
+    return lambda q, qd, qdd: pin.rnea(model, data, q, qd, qdd).copy()
+
+
+@pytest.mark.parametrize("robot_name", ["irb120", "ur5"])
+def test_witnessed_targets_pass_an_independent_dense_check(robot_name):
+    """Every witness (the oracle's quintic, Pinocchio torques, 1 kHz) stays within every limit,
+    FK(q*) and J(q*) q̇* give the target, q* and q̇* lie in the sampled boxes."""
+    if robot_name == "ur5":
+        if not UR5.exists():
+            pytest.skip("shared/robots/ur5.urdf not present")
+        robot = ci.load_robot(UR5, base="base_link", tip="tool0")
+        rnea = _pin_ur5()
+    else:
+        pytest.importorskip("pinocchio")
+        robot, pin = ci.load_robot("irb120"), PinIRB120()
+        rnea = pin.rnea
+    T, frac, vfrac = 2.0, 0.8, 0.1
+    out = random_targets.witnessed_targets(robot, 5, seed=11, duration=T, frac=frac, vfrac=vfrac)
+    assert len(out) == 5
+    t = np.linspace(0.0, T, 2001)
+    mid, half = 0.5 * (robot.q_min + robot.q_max), 0.5 * (robot.q_max - robot.q_min)
+    for target, qs, vs in out:
+        assert np.all(np.abs(qs - mid) <= frac * half) and np.all(np.abs(vs) <= vfrac * robot.v_max)
+        q, qd, qdd = quintic(np.zeros(robot.dof), qs, vs, T, t)
+        assert np.all(q >= robot.q_min) and np.all(q <= robot.q_max)
+        assert np.all(np.abs(qd) <= robot.v_max)
+        tau = np.array([rnea(a, b, c) for a, b, c in zip(q, qd, qdd)])
+        assert np.all(np.abs(tau) <= robot.tau_max * (1 + 1e-9))
+        np.testing.assert_allclose(q[-1], qs, atol=1e-12)
+        np.testing.assert_allclose(qd[-1], vs, atol=1e-12)
+        F = robot.fk(qs)
+        np.testing.assert_allclose(F[:3, 3], target.position, atol=1e-12)
+        np.testing.assert_allclose(F[:3, :3], target.orientation, atol=1e-9)
+        np.testing.assert_allclose(robot.jacobian(qs) @ vs, target.twist, atol=1e-12)
+
+
+def test_witnessed_targets_are_seeded():
+    robot = ci.load_robot("irb120")
+    a = random_targets.witnessed_targets(robot, 3, seed=5)
+    b = random_targets.witnessed_targets(robot, 3, seed=5)
+    c = random_targets.witnessed_targets(robot, 3, seed=6)
+    assert all(np.array_equal(x[1], y[1]) and np.array_equal(x[2], y[2]) for x, y in zip(a, b))
+    assert not np.array_equal(a[0][1], c[0][1])
+
+
+def test_witnessed_targets_refuse_an_impossible_request():
+    """A duration far too short for any draw ends with a clear error, not an endless loop."""
+    robot = ci.load_robot("irb120")
+    with pytest.raises(ValueError, match="witnessed targets in 50 draws"):
+        random_targets.witnessed_targets(robot, 2, seed=0, duration=0.05, max_draws=50)
+
+
+def test_jerk_integrals_are_exact():
+    """∫ jerk² from Gauss–Legendre equals a fine trapezoid rule (trajectory and quintic)."""
+    rng = np.random.default_rng(2)
+    traj = ci.Trajectory(2.0, rng.normal(size=(4, 3)), rng.normal(size=(6, 3)))
+    t = np.linspace(0, 2.0, 600_001)
+    ref = np.trapezoid(np.sum(traj.jerk(t) ** 2, axis=1), t)
+    assert compare_solvers.jerk2_trajectory(traj) == pytest.approx(ref, rel=1e-8)
+    c = random_targets.quintic_coefficients(
+        np.zeros(3), rng.normal(size=3), rng.normal(size=3), 2.0
+    )
+    jerk = random_targets.quintic_eval(c, t)[3]
+    ref = np.trapezoid(np.sum(jerk**2, axis=1), t)
+    assert compare_solvers.jerk2_quintic(c, 2.0) == pytest.approx(ref, rel=1e-8)
+
+
+def test_bench_planner_random_part_writes_markdown_and_csv(tmp_path):
+    """bench_planner.py (b) alone, 2 targets: the table and the CSV of per-target rows exist."""
+    env = {**os.environ, "PYTHONPATH": str(BENCH.parent)}
+    proc = subprocess.run(
+        [
+            sys.executable,
+            str(BENCH / "bench_planner.py"),
+            "--no-table4",
+            "--random",
+            "2",
+            "--seed",
+            "4",
+            "--out",
+            str(tmp_path),
+        ],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=150,
+    )
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    md = (tmp_path / "bench_planner.md").read_text()
+    assert "2 witnessed random IRB-120 targets" in md and "**complete**" in md
+    with open(tmp_path / "bench_planner_random.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert [r["problem"] for r in rows] == ["rand000", "rand001"]
+    assert all(r["false_success"] in ("True", "False") for r in rows)
