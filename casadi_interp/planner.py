@@ -180,6 +180,23 @@ class Planner:
         loss, x, info = best
         return x, {**info, "iterations": iters}
 
+    def _first_feasible(self, problem, backend, p, guesses, X0, target, T):
+        """Solve from each guess in turn; the first that passes the dense check wins, else the
+        one closest to the target."""
+        best, iters = None, 0
+        for x0 in guesses:
+            x, info = backend.solve(x0, p)
+            iters += info["iterations"]
+            traj = Trajectory(T, X0, x.reshape(self.spec.intervals, -1), robot=self.robot)
+            chk = verify.check(traj, self.robot, target)
+            score = (chk.ok, chk.target_reached, -len(chk.violations))
+            if best is None or score > best[0]:
+                best = (score, x, info)
+            if chk.ok:
+                break
+        _, x, info = best
+        return x, {**info, "iterations": iters}
+
     def _paper_end_state(self, X0, target, T, rng):
         """Stage 1 of the IK-free seed: solve eq. (12) at the knots (the paper's method) and keep
         its end state (q_T, q̇_T) as the joint-space goal of a minimum-jerk initial guess."""
@@ -228,23 +245,25 @@ class Planner:
                 total_iters += info1["iterations"]
                 note["stage1_loss"] = l1
                 stage1_history = info1["loss_history"]
-                if l1 > 1e-8:  # eq. (12) stalled in a local minimum: its end state is no goal
+                if l1 > 1e-4:  # eq. (12) stalled in a local minimum: its end state is no goal
                     status = f"stage 1 stalled at loss {l1:.2e}"
                     attempts.append({"name": name, "status": status, "success": False,
                                      "iterations": info1["iterations"]})  # fmt: skip
                     continue
                 x0 = seed.steer_controls(s.order, s.intervals, X0, end, T).ravel()
             elif init == "ik":
-                q_star = seed.ik(robot, target, rng(7), q_ref=X0[0])
-                if q_star is None:
+                sols = seed.ik_solutions(robot, target, rng(7), q_ref=X0[0])
+                if not sols:
                     attempts.append({"name": name, "status": "no IK solution within limits",
                                      "success": False})  # fmt: skip
                     continue
-                end = np.zeros_like(X0)
-                end[0] = q_star
-                if s.order >= 2:
-                    end[1] = seed.end_velocity(robot, q_star, target.twist)
-                x0 = seed.steer_controls(s.order, s.intervals, X0, end, T).ravel()
+                x0 = []
+                for q_star in sols[:3]:  # the closest IK branches, one NLP each until success
+                    end = np.zeros_like(X0)
+                    end[0] = q_star
+                    if s.order >= 2:
+                        end[1] = seed.end_velocity(robot, q_star, target.twist)
+                    x0.append(seed.steer_controls(s.order, s.intervals, X0, end, T).ravel())
             elif init == "best":
                 if best is None or not best[5].target_reached:
                     continue  # refining limits only helps a plan that reaches the target
@@ -253,6 +272,8 @@ class Planner:
                 x0 = None
             if x0 is None:
                 x, info = self._perturbed_solve(problem, backend, p, rng)
+            elif isinstance(x0, list):
+                x, info = self._first_feasible(problem, backend, p, x0, X0, target, T)
             else:
                 x, info = backend.solve(x0, p)
             total_iters += info["iterations"]

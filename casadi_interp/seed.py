@@ -9,17 +9,23 @@ from .integrator import taylor_matrices
 
 
 def ik(robot, target, rng=None, restarts: int = 24, iters: int = 100, q_ref=None):
+    """The IK solution closest to ``q_ref`` (see :func:`ik_solutions`), or None."""
+    sols = ik_solutions(robot, target, rng, restarts, iters, q_ref)
+    return sols[0] if sols else None
+
+
+def ik_solutions(robot, target, rng=None, restarts: int = 24, iters: int = 100, q_ref=None):
     """Joint positions within limits whose flange pose matches ``target``, or None.
 
-    Damped least squares from ``q_ref`` then random in-limit starts; among the solutions found
-    the one closest to ``q_ref`` is returned."""
+    Damped least squares from ``q_ref`` then random in-limit starts; the distinct solutions
+    found, closest to ``q_ref`` first."""
     rng = np.random.default_rng(0) if rng is None else rng
     lo = np.where(np.isfinite(robot.q_min), robot.q_min, -np.pi)
     hi = np.where(np.isfinite(robot.q_max), robot.q_max, np.pi)
     q_ref = np.zeros(robot.dof) if q_ref is None else np.clip(q_ref, lo, hi)
     fkj = robot.symbolic["fk"], robot.symbolic["jacobian"]
     Rt, pt = target.orientation, target.position
-    best, best_d = None, np.inf
+    found: list[tuple[float, np.ndarray]] = []
     starts = [q_ref + 1e-3] + [rng.uniform(lo, hi) for _ in range(restarts)]
     for q in starts:
         q = np.clip(q, lo, hi)
@@ -40,10 +46,23 @@ def ik(robot, target, rng=None, restarts: int = 24, iters: int = 100, q_ref=None
         T = np.asarray(fkj[0](q))
         err = np.linalg.norm(T[:3, 3] - pt) + np.linalg.norm(T[:3, :3] - Rt)
         if err < 1e-8:
-            d = np.linalg.norm(q - q_ref)
-            if d < best_d:
-                best, best_d = q, d
-    return best
+            q = _nearest_turn(robot, q, q_ref)
+            if all(np.abs(q - f).max() > 1e-3 for _, f in found):
+                found.append((float(np.linalg.norm(q - q_ref)), q))
+    return [q for _, q in sorted(found, key=lambda e: e[0])]
+
+
+def _nearest_turn(robot, q, q_ref):
+    """Each revolute joint moved by whole turns towards ``q_ref`` where the limits allow: the
+    same pose, and the shortest way there."""
+    q = q.copy()
+    for j, joint in enumerate(robot.joints):
+        if joint.kind != "revolute":
+            continue
+        alt = q_ref[j] + (q[j] - q_ref[j] + np.pi) % (2 * np.pi) - np.pi
+        if robot.q_min[j] <= alt <= robot.q_max[j]:
+            q[j] = alt
+    return q
 
 
 def end_velocity(robot, q, twist):
