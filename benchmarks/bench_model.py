@@ -20,6 +20,9 @@ import casadi
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from compare_solvers import cpu_model  # noqa: E402  (one definition of the machine facts)
+
 import casadi_interp as ci  # noqa: E402
 
 BUILD_GROUPS = {
@@ -27,16 +30,6 @@ BUILD_GROUPS = {
     "inverse_dynamics (RNEA)": ("inverse_dynamics",),
     "Euler-Lagrange (M, C, G, tau)": ("mass_matrix",),
 }
-
-
-def cpu_model() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.lower().startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine() or "unknown"
 
 
 def machine() -> list[tuple[str, str]]:
