@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import casadi as ca
@@ -244,8 +245,7 @@ def test_too_short_duration_names_binding_limits(irb):
     msg = str(e.value)
     assert "longer duration" in msg
     assert e.value.result is not None and not e.value.result.success
-    if e.value.result.violations:
-        assert "joint" in msg and "limit" in msg
+    assert re.search(r"binding limits: joint \d+ \(joint\d\) (torque|velocity)", msg), msg
 
 
 def test_unknown_solver_lists_valid():
