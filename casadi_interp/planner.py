@@ -354,7 +354,7 @@ class Planner:
     def _error(res: PlanResult, T: float) -> PlanningError:
         diag = res.extras.get("diagnosis", {})
         binding = [(v.joint_index, v.joint, v.quantity, v.ratio) for v in res.violations]
-        if not res.violations or not res.errors or res.status == "target_not_reached":
+        if not binding or res.status == "target_not_reached":  # then the diagnosis knows more
             binding = diag.get("binding") or binding
         text = "; ".join(
             f"joint {j + 1} ({nm}) {qty} {r:.2f}× its limit"

@@ -174,9 +174,17 @@ class ScipyBackend:
             f, df = self.fg(x, p)
             return float(f), np.asarray(df).ravel()
 
+        last: dict = {}
+
         def g_all(x):
-            g, J = self.gj(x, p)
-            return np.asarray(g).ravel(), np.asarray(J.full())
+            """g and its Jacobian at x, evaluated once per point: SLSQP asks for them through
+            up to four callbacks at the same x."""
+            key = np.asarray(x, float).tobytes()
+            if key not in last:
+                g, J = self.gj(x, p)
+                last.clear()
+                last[key] = (np.asarray(g).ravel(), np.asarray(J.full()))
+            return last[key]
 
         cons = [
             {"type": "eq", "fun": lambda x: g_all(x)[0][self.eq] - lb[self.eq],
