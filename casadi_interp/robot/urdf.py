@@ -2,11 +2,12 @@
 
 Parsed by :mod:`.urdf_xml` (ElementTree; meshes are never loaded) into the tree of
 :mod:`.urdf_tree`. The chain's ``fixed`` joints are folded into the next moving joint's origin
-(into ``base`` before the first moving joint, into ``tool`` after the last one). Every link that is not a moving body of the chain (side
-branches, links beyond the tip, links hanging off fixed joints) is rigidly attached, with its own
-joints at zero, to its nearest chain ancestor and its inertia merged there, the same as Pinocchio's
-``buildReducedModel`` with those joints locked at zero. Links that no chain joint moves (the base
-and anything fixed to it) do not affect fixed-base dynamics and are dropped.
+(into ``base`` before the first moving joint, into ``tool`` after the last one). Every link
+that is not a moving body of the chain (side branches, links beyond the tip, links hanging off
+fixed joints) is rigidly attached, with its own joints at zero, to its nearest chain ancestor and
+its inertia merged there, the same as Pinocchio's ``buildReducedModel`` with those joints locked
+at zero. Links that no chain joint moves (the base and anything fixed to it) do not affect
+fixed-base dynamics and are dropped.
 
 Every ``<collision>`` below ``base`` is kept as a :class:`CollisionShape` in the frame of the
 moving body its link is folded into (the body frame of joint i, i.e. the joint i frame after its
