@@ -3,15 +3,19 @@ limit (a failure's suggested duration, and ``duration="min"``)."""
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from . import seed
-from .attempt import Candidate, Case, Seed, record, rng
+from .attempt import SQP, Attempt, Candidate, Case, Seed, loss_of, objective_of, record, rng
 from .outcome import make_result
 from .result import AttemptRecord, PlanResult
+from .solvers.free_time import descend
+from .task import MIN_TIME_INTERVALS
+from .trajectory import Trajectory
 
 if TYPE_CHECKING:
     from .planner import Planner
@@ -78,20 +82,101 @@ def velocity_bound(planner: Planner, case: Case, T: float) -> float:
 
 def plan_min_time(planner: Planner, case: Case, max_duration: float, t_start: float,
                    raise_on_failure: bool) -> PlanResult:  # fmt: skip
-    """duration="min": the shortest T (to 1 % or 5 ms) at which a plan meets every limit on
-    the dense grid — bracketing and bisection with the fast attempts, then 2 % steps down with
-    every attempt until the full planner fails; via-point times stay absolute."""
+    """duration="min": the shortest T at which a plan meets every limit on the dense grid.
+    Without via-points, T is a decision variable (:func:`free_time_min`); with them (their
+    times are absolute), bracketing and bisection (:func:`bisect_min_time`)."""
+    if case.via or case.spec.formulation != "reach" or planner.attempts(case.spec)[0].solver != SQP:
+        return bisect_min_time(planner, case, max_duration, t_start, raise_on_failure)
+    return free_time_min(planner, case, max_duration, t_start, raise_on_failure)
+
+
+def _no_plan(planner: Planner, case: Case, max_duration: float, t_start: float,
+             raise_on_failure: bool) -> PlanResult:  # fmt: skip
+    """Nothing up to max_duration: the full attempts there say why (a failed result)."""
+    c = Case(case.X0, case.target, max_duration, case.spec, case.via, case.collision)
+    best, records, bt = planner._attempt_all(c)
+    records.insert(0, AttemptRecord("minimum-time search", "no plan found up to"
+                                    f" max_duration = {max_duration:g} s", False))
+    return make_result(planner, c, best, records, time.perf_counter() - t_start,
+                        planner.build_time + bt, raise_on_failure)  # fmt: skip
+
+
+#: the limits' margin at the constraint points while descending in T: 0.5 % instead of the
+#: fixed-T default 2 % (k = 24 short intervals overshoot little between points); a plan that
+#: fails the dense check is descended again with the default margin
+FINE_MARGIN = 0.005
+
+
+def free_time_min(planner: Planner, case: Case, max_duration: float, t_start: float,
+                  raise_on_failure: bool) -> PlanResult:  # fmt: skip
+    """T as a decision variable: bracket a first duration T_b that the fast attempts plan
+    (growing 1.25× from the velocity bound), then descend from its plan with the free-time
+    SQP (:mod:`casadi_interp.solvers.free_time`), on the limits with a 0.5 % margin, else
+    the default one. What is guaranteed: the T returned works
+    (dense check); it is a local minimum of the free-time NLP up to the early stop; the
+    tests check that the full planner fails at 0.98·T* on Table IV."""
+    lower = max(0.05, velocity_bound(planner, case, max_duration))
+    found = shortest_duration(planner, case, lower=lower / 1.25, upper=max_duration,
+                              rel_tol=1.0, budget=60.0)  # fmt: skip
+    if found is None:
+        return _no_plan(planner, case, max_duration, t_start, raise_on_failure)
+    T_b, cand_b = found
+    best: tuple[float, Candidate] | None = None
+    spec = cand_b.attempt.spec
+    split = 1 if planner._intervals_given else -(-MIN_TIME_INTERVALS // spec.intervals)
+    fine = dataclasses.replace(spec, intervals=spec.intervals * split)
+    # the bracketing plan on k·split intervals: the same trajectory, each interval split
+    U = np.repeat(cand_b.report.x.reshape(spec.intervals, -1), split, axis=0)
+    for margin in (FINE_MARGIN, spec.margin):
+        hit = _descend(planner, case, dataclasses.replace(fine, margin=margin), T_b, U)
+        if hit is not None and hit[0] < T_b:
+            best = hit
+            how = (f"free-time SQP from the plan at {T_b:.4g} s on {fine.intervals} intervals,"
+                   f" {hit[1].report.iterations} iterations, margin {margin:g}")  # fmt: skip
+            break
+    if best is None:  # the descent found nothing shorter that passes: the bisection instead
+        return bisect_min_time(planner, case, max_duration, t_start, raise_on_failure)
+    T, cand = best
+    spec = dataclasses.replace(case.spec, intervals=cand.attempt.spec.intervals)
+    c = Case(case.X0, case.target, T, spec, case.via, case.collision)
+    records = [AttemptRecord("minimum-time search", f"T* = {T:.6g} s ({how}; a local minimum:"
+                             " feasibility is not monotone in T)", True),
+               record(cand, time.perf_counter() - t_start)]  # fmt: skip
+    return make_result(planner, c, cand, records, time.perf_counter() - t_start,
+                       planner.build_time, raise_on_failure)  # fmt: skip
+
+
+def _descend(planner: Planner, case: Case, spec, T0: float,
+             U0: np.ndarray) -> tuple[float, Candidate] | None:  # fmt: skip
+    """The free-time SQP on ``spec``'s rows from the plan U0 (k, m) at T0 [s]: (T, its plan)
+    if the plan passes the dense check."""
+    built = planner._build(spec, SQP)
+    k, m = spec.intervals, planner.robot.dof
+    p = Case(case.X0, case.target, T0, spec, (), case.collision).params(built)
+    sol = descend(built.backend, p, T0, U0, max_iter=40)  # type: ignore[arg-type]
+    c = Case(case.X0, case.target, sol.T, spec, (), case.collision)
+    traj = Trajectory(sol.T, case.X0, sol.report.x.reshape(k, m), robot=planner.robot)
+    chk = c.check(traj, planner.robot)
+    if not chk.ok:
+        return None
+    x, p = sol.report.x, c.params(built)
+    attempt = Attempt("reach/minimum-time", spec, Seed.PREVIOUS, SQP)
+    return sol.T, Candidate(attempt, sol.report, traj, chk, loss_of(built, x, p),
+                            objective_of(built, x, p))  # fmt: skip
+
+
+def bisect_min_time(planner: Planner, case: Case, max_duration: float, t_start: float,
+                    raise_on_failure: bool) -> PlanResult:  # fmt: skip
+    """duration="min" with via-points: the shortest T (to 1 % or 5 ms) at which a plan meets
+    every limit on the dense grid — bracketing and bisection with the fast attempts, then 2 %
+    steps down with every attempt until the full planner fails; via-point times stay
+    absolute."""
     lower = max(0.05, case.via[-1].time * 1.0001 if case.via else 0.05,
                 velocity_bound(planner, case, max_duration))
     found = shortest_duration(planner, case, lower=lower / 1.25, upper=max_duration,
                                    rel_tol=0.01, abs_tol=0.005, budget=60.0)  # fmt: skip
-    if found is None:  # nothing up to max_duration: the full attempts there say why
-        c = Case(case.X0, case.target, max_duration, case.spec, case.via, case.collision)
-        best, records, bt = planner._attempt_all(c)
-        records.insert(0, AttemptRecord("minimum-time search", "no plan found up to"
-                                        f" max_duration = {max_duration:g} s", False))
-        return make_result(planner, c, best, records, time.perf_counter() - t_start,
-                            planner.build_time + bt, raise_on_failure)  # fmt: skip
+    if found is None:
+        return _no_plan(planner, case, max_duration, t_start, raise_on_failure)
     T, cand = found
     # the search's feasibility test runs the fast attempts only; every attempt (IK seeds, Ipopt)
     # may still plan a little shorter: step down by 2 % while the full plan succeeds, so that

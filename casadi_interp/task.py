@@ -111,6 +111,16 @@ def default_intervals(n_via: int) -> int:
     return 6 + 3 * n_via
 
 
+#: the least k for duration="min" without via-points when intervals is not given (the
+#: search runs at the default k; its plan is refined exactly by splitting every interval):
+#: a minimum-time motion rides its limits, and more intervals let the jounce follow them.
+#: Measured on Table IV with the free-time SQP from plans at 1.15–1.6 s: k = 16 → T*
+#: 0.985–1.006 s, start-dependent (local minima), and plans that overshoot torque between
+#: points; k = 24 → 0.976–0.978 s from every start, each passing the dense check (an
+#: iteration costs ~k²)
+MIN_TIME_INTERVALS = 24
+
+
 def check_via(via: Sequence[Waypoint], T: float | None) -> tuple[Waypoint, ...]:
     """Waypoints in increasing time within (0, T); refused before solving otherwise."""
     out = tuple(via or ())

@@ -11,7 +11,7 @@ import pytest
 
 import casadi_interp as ci
 
-from .oracles import numpy_fk, witnessed_targets
+from .oracles import PinIRB120, numpy_fk, witnessed_targets
 
 ARM5 = Path(__file__).resolve().parent / "data" / "arm5.urdf"
 TOL = 1e-8
@@ -107,12 +107,27 @@ def test_end_smooth_arrives_with_zero_higher_derivatives(irb, witness):
 
 
 def test_minimum_time_is_feasible_and_tight(irb):
-    res = ci.plan(irb, ci.paper_target(), "min", max_duration=4.0)
-    T = res.problem["duration"]
-    assert res.success and 0.5 < T < 2.0
-    again = ci.plan(irb, ci.paper_target(), T)  # a plain plan at T* works too
-    assert again.success
-    assert not ci.plan(irb, ci.paper_target(), 0.98 * T, raise_on_failure=False).success
+    """Table IV in minimum time: T* <= 1.0 s (the issue's bar), every limit held on a 1 kHz grid
+    by Pinocchio's torques and the target met by the numpy FK; the full planner fails at
+    0.98·T*, both on T*'s intervals and on the default ones."""
+    target = ci.paper_target()
+    res = ci.plan(irb, target, "min", max_duration=4.0)
+    T, k = res.problem["duration"], res.problem["intervals"]
+    assert res.success and 0.5 < T <= 1.0
+    assert k == res.controls.shape[0] >= 24
+    t = np.linspace(0.0, T, int(T * 1000) + 1)
+    S = res.trajectory.sample(t)  # (N, order, dof)
+    pin = PinIRB120()
+    tau = np.array([pin.rnea(s[0], s[1], s[2]) for s in S])
+    assert np.all(np.abs(tau) <= irb.tau_max * (1 + 1e-9))
+    assert np.all(np.abs(S[:, 1]) <= irb.v_max * (1 + 1e-9))
+    assert np.all((S[:, 0] >= irb.q_min - 1e-12) & (S[:, 0] <= irb.q_max + 1e-12))
+    np.testing.assert_allclose(numpy_fk(S[-1, 0]), target.pose, atol=1e-8)
+    _, twist = pin.pose_twist(S[-1, 0], S[-1, 1])
+    np.testing.assert_allclose(twist, target.twist, atol=1e-8)
+    for intervals in (k, 6):
+        short = ci.plan(irb, target, 0.98 * T, intervals=intervals, raise_on_failure=False)
+        assert not short.success
 
 
 def test_minimum_time_that_finds_nothing_is_a_planning_failure(irb):

@@ -304,6 +304,16 @@ class SqpBackend:
         if self.n_dist:
             out.append(Block("distance", dist.ravel(), Jd, ctx["dlo"], ctx["dhi"], ctx["dlab"]))
         out.append(Block("goal", e, Je, self.end_lo, self.end_hi, self.goal_labels))
+        if jac and "dCu" in ctx:  # free time (solvers/free_time.py): every row's ∂/∂T at fixed W
+            dD = ctx["doff"] + np.einsum("rpi,ij->rpj", ctx["dCu"], U)
+            dDG = ctx["dgoff"] + np.einsum("rgi,ij->rgj", ctx["dgCu"], U)
+            cols = [ctx["dlin"][0] @ x + ctx["dlin"][1],
+                    np.einsum("prja,rpj->pa", dtau.reshape(P, 3, m, m), dD[:3]).ravel()]
+            if self.n_dist:
+                cols.append(np.einsum("pja,pj->pa", ddist, dD[0]).ravel())
+            cols.append(np.einsum("rgje,rgj->e", dE, dDG[:2]))
+            for b, col in zip(out, cols):
+                b.jac = np.hstack([b.jac, col[:, None]])
         return out, loss
 
     def _goal_curvature(self, x, ctx, lam_goal) -> np.ndarray:
@@ -332,6 +342,16 @@ class SqpBackend:
         dt = T / k
         Cx, Cu = point_maps(n, k, dt, self.fracs)
         gCx, gCu = time_maps(n, k, dt, np.r_[T, times])  # the final goal first, then vias
+        ctx = self.maps_ctx(X0, gp, Cx, Cu, gCx, gCu)
+        if self.spec.formulation != "paper":
+            ox, Gq, W = self._objective(X0, dt)
+            ctx["quad"] = (ox, Gq, W, np.kron(2 * Gq.T @ (W[:, None] * Gq), np.eye(m)))
+        return ctx
+
+    def maps_ctx(self, X0, gp, Cx, Cu, gCx, gCu) -> dict:
+        """The rows' context from the point maps (Cx, Cu) and the goal-time maps (gCx, gCu):
+        offsets, linear rows, bounds and labels."""
+        m = self.m
         one = np.where(np.isfinite(self.robot.limits.tau_max), 1 - self.spec.margin, np.inf)
         ctx = {"off": Cx @ X0, "Cu": Cu, "goff": gCx @ X0, "gCu": gCu, "gp": gp,
                "lin": self._linear_blocks(X0, Cx, Cu, gCx[:, 0], gCu[:, 0]),
@@ -341,13 +361,11 @@ class SqpBackend:
             # a margin at the points (1 mm + 10 % of the clearance), as the limits have theirs:
             # the exact distance dips between constraint points; the dense check uses the
             # clearance itself
+            assert self.collision is not None  # n_dist > 0 comes from a collision spec
             c = self.collision.clearance
             ctx["dlo"] = np.full(self.P * self.n_dist, c + 0.001 + 0.1 * c)
             ctx["dhi"] = np.full(self.P * self.n_dist, np.inf)
             ctx["dlab"] = [(lab, -1, t) for t in self.times for lab in self.dist_labels]
-        if self.spec.formulation != "paper":
-            ox, Gq, W = self._objective(X0, dt)
-            ctx["quad"] = (ox, Gq, W, np.kron(2 * Gq.T @ (W[:, None] * Gq), np.eye(m)))
         return ctx
 
     def objective(self, x, p, ctx=None):

@@ -34,6 +34,9 @@ class Options:
     #: pass the QP's multipliers to ``evaluate(x, lam=...)`` so that it can add constraint
     #: curvature to H (the caller keeps H positive semidefinite)
     curvature: bool = False
+    #: stop (converged) once feasible to 1e-8 when f fell by less than this fraction over the
+    #: last 3 iterations (0 = off): the free-time SQP's crawl on a degenerate vertex
+    f_stall: float = 0.0
 
 
 @dataclass
@@ -158,6 +161,10 @@ def solve(evaluate, x0, lo, hi, opts: Options | None = None) -> Result:
         x = xt
         f, grad, H, g, J, loss = evaluate(x, lam=lam) if o.curvature else evaluate(x)
         record()
+        if (o.f_stall and len(objectives) > 3 and violations[-1] <= 1e-8
+                and objectives[-4] - f <= o.f_stall * abs(f)):  # fmt: skip
+            status, message = "converged", "objective stalled (feasible)"
+            break
     solved = status == "converged"
     if elastic and not solved:
         message += f"; {elastic} elastic step(s): linearisation was infeasible"

@@ -1,0 +1,137 @@
+"""Minimum time with T as a decision variable, on the dense SQP's own rows.
+
+In normalised time s = t/T ∈ [0, 1] the chain's n-th derivative W = d^n q/ds^n = T^n U is
+piecewise constant on k intervals of length 1/k, so the maps of eq. (9) are constants and the
+physical r-th derivative at any point is
+
+    D_r = Σ_c Cx[r, c] T^(c−r) X_0,c + T^(−r) Cu[r] W,
+
+smooth in (W, T) with an exact ∂D_r/∂T. Every row of the fixed-T problem (limits with their
+margins, torques, goal rows, end "smooth", distance rows: :meth:`SqpBackend.blocks`, one
+problem definition) then gets one more Jacobian column, and
+
+    min  T    s.t. the same rows, T >= T_lo,
+
+is solved by the same dense SQP (:mod:`sqp_core`) from a plan that works at some T_0: a
+feasible start and an ℓ1-merit line search make it descend towards a locally minimal T. The
+QP's curvature is proximal only (δ = 2e-4/|W_0|² on W, ρ = 20/T_0 on T: steps stay bounded
+where no row binds yet; the minimiser is unchanged). Without the torques' curvature the
+iterations converge linearly: T gets within ~0.5 % of its limit in ~20 iterations and then
+crawls, so the caller stops early and polishes at fixed T. The minimum is local (the
+problem is not convex): the caller descends from more than one start.
+
+Why not Ipopt on an ``Opti`` statement of the same NLP (tried): from a feasible plan at 1.0 s
+on Table IV (k = 16) Ipopt's interior point left it and converged to a local minimum at
+1.098 s, in 1–14 s depending on its warm-start options; this SQP starts where the plan is.
+Via-points are not handled (their normalised times t_i/T move across knots as T changes).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+
+from ..errors import SolverError
+from . import sqp_core
+from .base import SolveReport
+from .sqp import SqpBackend, point_maps, time_maps
+
+REG = 1e-4  # the proximal weight on W, relative to |W_0|² (H only: the minimiser stays)
+
+
+@dataclass(frozen=True)
+class FreeTimeSolution:
+    """A locally minimal duration T [s] and the SQP's report; ``report.x`` is vec U, the
+    physical controls (k·m) at T."""
+
+    T: float
+    report: SolveReport
+
+
+@lru_cache(maxsize=16)
+def _unit_maps(n: int, k: int, fracs: tuple[float, ...]) -> tuple[np.ndarray, ...]:
+    """The maps of eq. (9) in normalised time (intervals of 1/k): constants, read-only."""
+    maps = (*point_maps(n, k, 1.0 / k, fracs), *time_maps(n, k, 1.0 / k, [1.0]))
+    for a in maps:
+        a.setflags(write=False)
+    return maps
+
+
+def time_ctx(backend: SqpBackend, p: np.ndarray, T: float) -> dict:
+    """The rows' context at duration T [s] for the variables (vec W, T), with the ∂/∂T maps
+    that :meth:`SqpBackend.blocks` turns into the T column."""
+    n, k = backend.n, backend.k
+    X0, gp, times, _ = backend.unpack(np.asarray(p, float))
+    if times.size:
+        raise SolverError("free time: via-points are not handled (their times are absolute)")
+    Cx, Cu, gCx, gCu = _unit_maps(n, k, tuple(backend.fracs))
+    nd = Cx.shape[0]
+    r = np.arange(nd)[:, None, None].astype(float)
+    c = np.arange(n)[None, None, :].astype(float)
+    sx, dsx = T ** (c - r), (c - r) * T ** (c - r - 1)
+    su, dsu = T ** (-r), -r * T ** (-r - 1)
+    ctx = backend.maps_ctx(X0, gp, Cx * sx, Cu * su, gCx * sx, gCu * su)
+    dlin = backend._linear_blocks(X0, Cx * dsx, Cu * dsu, (gCx * dsx)[:, 0], (gCu * dsu)[:, 0])
+    ctx.update({"doff": (Cx * dsx) @ X0, "dCu": Cu * dsu, "dgoff": (gCx * dsx) @ X0,
+                "dgCu": gCu * dsu, "dlin": dlin[:2]})  # fmt: skip
+    return ctx
+
+
+def descend(backend: SqpBackend, p: np.ndarray, T0: float, U0: np.ndarray, *,
+            lower: float = 0.0, max_iter: int = 60) -> FreeTimeSolution:  # fmt: skip
+    """From the plan U0 (k, m) at T0 [s] (parameters p, whose T is ignored) to a locally
+    minimal T >= ``lower``."""
+    t0 = time.perf_counter()
+    n, km = backend.n, backend.k * backend.m
+    W0 = np.asarray(U0, float).ravel() * T0**n
+    delta = 2 * REG / max(float(W0 @ W0), 1e-12)  # proximal curvature on W (in H only)
+    rho = 20.0 / T0
+    T_lo = max(lower, 0.05 * T0)
+
+    B = np.diag(np.r_[np.full(km, delta), rho])  # the Lagrangian's curvature, by BFGS
+    last: dict = {}
+
+    def evaluate(x, jac=True, lam=None):
+        nonlocal B
+        W, T = x[:-1], float(x[-1])
+        if T <= 0.5 * T_lo:  # far below the bound: maps blow up; reject the trial point
+            return np.inf, None, None, np.full(n_rows, np.nan), None, np.inf
+        ctx = time_ctx(backend, p, T)
+        blocks, loss = backend.blocks(W, ctx, jac)
+        g = np.concatenate([b.value for b in blocks] + [[T]])
+        if not jac:
+            return T, None, None, g, None, float(loss[0])
+        J = np.vstack([b.jac for b in blocks] + [np.r_[np.zeros(km), 1.0][None, :]])
+        if lam is not None and last:  # damped BFGS (Powell) on ∇L = ∇f + Jᵀλ (DAQP's sign)
+            sv, y = x - last["x"], (J - last["J"]).T @ lam
+            Bs = B @ sv
+            sBs, sy = float(sv @ Bs), float(sv @ y)
+            if sBs > 1e-300:
+                if sy < 0.2 * sBs:
+                    th = 0.8 * sBs / (sBs - sy)
+                    y, sy = th * y + (1 - th) * Bs, float(sv @ (th * y + (1 - th) * Bs))
+                B = B - np.outer(Bs, Bs) / sBs + np.outer(y, y) / sy
+        last.update(x=x.copy(), J=J)
+        return T, np.r_[np.zeros(km), 1.0], B, g, J, float(loss[0])
+
+    blocks, _ = backend.blocks(W0, time_ctx(backend, p, T0), jac=False)
+    n_rows = sum(b.value.size for b in blocks) + 1
+    lo = np.concatenate([b.lo for b in blocks] + [[T_lo]])
+    hi = np.concatenate([b.hi for b in blocks] + [[np.inf]])
+    opts = sqp_core.Options(max_iter=max_iter, tol_step=1e-7, curvature=True, f_stall=1e-4)
+    try:
+        res = sqp_core.solve(evaluate, np.r_[W0, T0], lo, hi, opts)
+    except (ValueError, np.linalg.LinAlgError) as e:
+        return FreeTimeSolution(T0, SolveReport(np.asarray(U0, float), "solver_error", False, 0,
+                                                time.perf_counter() - t0,
+                                                f"{type(e).__name__}: {e}"))  # fmt: skip
+    T = float(res.x[-1])
+    rep = SolveReport(x=res.x[:-1] / T**n, status=res.status, solved=res.solved,
+                      iterations=res.iterations, solve_time=time.perf_counter() - t0,
+                      message=res.message, objective_history=tuple(res.objective_history),
+                      violation_history=tuple(res.violation_history),
+                      extras={"elastic_steps": res.elastic_steps})  # fmt: skip
+    return FreeTimeSolution(T, rep)
