@@ -4,6 +4,9 @@ self-collision on a folded 7-joint arm, and bad workspace input refused before s
 
 from __future__ import annotations
 
+import json
+import shutil
+
 import numpy as np
 import pytest
 
@@ -94,3 +97,28 @@ def test_bad_workspace_input_is_refused_before_solving(irb):
         ci.plan(irb, ci.paper_target(), 2.0, q0=q0, floor=True)
     with pytest.raises(ci.CasadiInterpError, match="nope"):
         ci.plan(irb, ci.paper_target(), 2.0, floor=True, radii={"nope": 0.1})
+
+
+@pytest.mark.skipif(shutil.which("gcc") is None, reason="needs gcc")
+def test_the_compiled_sqp_includes_the_collision_rows(irb, tmp_path, monkeypatch):
+    """codegen=True on a floor + sphere case: the distance rows are in the generated C (the
+    cache's manifests name the workspace), and the compiled SQP finds the in-memory SQP's
+    plan, which avoids the sphere that the plain plan hits."""
+    from casadi_interp.codegen import build  # lazy in casadi_interp: the compiler path
+
+    monkeypatch.setenv(build.CACHE_ENV, str(tmp_path))
+    ((target, q_star, _),) = witnessed_targets(irb, 1, seed=21)
+    sphere = ci.Sphere(center=irb.fk(0.5 * q_star)[:3, 3], radius=0.04)
+    kw = {"obstacles": [sphere], "floor": True, "clearance": 0.01, "raise_on_failure": False}
+    plain = ci.plan(irb, target, 2.0, **kw)
+    compiled = ci.plan(irb, target, 2.0, codegen=True, **kw)
+    assert plain.success and compiled.success, (plain.message, compiled.message)
+    whats = [json.loads(m.read_text())["what"] for m in tmp_path.glob("*/manifest.json")]
+    assert any("floor=True" in w and "CollisionSpec" in w for w in whats), whats
+    t = np.linspace(0.0, 2.0, 401)
+    assert np.abs(compiled.trajectory.position(t) - plain.trajectory.position(t)).max() < 1e-6
+    assert compiled.clearance["obstacle 0"] >= 0.01 - 1e-6
+    assert abs(compiled.clearance["obstacle 0"] - plain.clearance["obstacle 0"]) < 1e-6
+    unconstrained = ci.plan(irb, target, 2.0, codegen=True)
+    assert ci.collision.check(irb, None, unconstrained.trajectory, None, [sphere],
+                              clearance=0.01).violations  # fmt: skip  # it was in the way
