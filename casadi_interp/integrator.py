@@ -267,3 +267,55 @@ def knot_states(start: Any, controls: Any, dt: float) -> np.ndarray:
     for i in range(u.shape[0]):
         out[i + 1] = a_mat @ out[i] + np.outer(b_vec, u[i])
     return out
+
+
+# ---- the maps of eq. (9) at arbitrary times and at constraint points (the dense SQP's) ----
+ND = 4  # at least q, q̇, q̈, q⃛ carried at every point (zero above the chain order)
+
+
+def _knot_maps(n: int, k: int, dt: float) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    """Sx[i] (n, n), Su[i] (n, k): the state at knot i is Sx[i] x_0 + Su[i] u, i = 0..k."""
+    A, B = taylor_matrices(n, dt)
+    Sx, Su = [np.eye(n)], [np.zeros((n, k))]
+    for i in range(k):
+        Sx.append(A[:n] @ Sx[i])
+        su = A[:n] @ Su[i]
+        su[:, i] += B[:n]
+        Su.append(su)
+    return Sx, Su
+
+
+def time_maps(n: int, k: int, dt: float, times) -> tuple[np.ndarray, np.ndarray]:
+    """Cx (ND, N, n), Cu (ND, N, k) at arbitrary times [s] in [0, k·dt] (eq. 9): a time on a
+    knot belongs to the interval before it (so T is the end of the last interval)."""
+    Sx, Su = _knot_maps(n, k, dt)
+    nd = max(ND, n + 1)
+    times = np.atleast_1d(np.asarray(times, float))
+    Cx, Cu = np.zeros((nd, times.size, n)), np.zeros((nd, times.size, k))
+    for j, t in enumerate(times):
+        i = min(max(int(np.ceil(t / dt - 1e-12)) - 1, 0), k - 1)
+        E, F = taylor_matrices(n, (t / dt - i) * dt)
+        u = E @ Su[i]
+        u[:, i] += F
+        Cx[: n + 1, j] = E @ Sx[i]
+        Cu[: n + 1, j] = u
+    return Cx, Cu
+
+
+def point_maps(n: int, k: int, dt: float, fracs) -> tuple[np.ndarray, np.ndarray]:
+    """Cx (ND, P, n), Cu (ND, P, k): derivative r of one joint at each point (interval i,
+    fraction f of it, in time order) is Cx[r] x_0 + Cu[r] u for that joint."""
+    Sx, Su = _knot_maps(n, k, dt)
+    cx, cu = [], []
+    maps = [taylor_matrices(n, f * dt) for f in fracs]
+    for i in range(k):
+        for E, F in maps:
+            u = E @ Su[i]
+            u[:, i] += F
+            cx.append(E @ Sx[i])
+            cu.append(u)
+    P, nd = len(cx), max(ND, n + 1)
+    Cx, Cu = np.zeros((nd, P, n)), np.zeros((nd, P, k))
+    Cx[: n + 1] = np.transpose(np.array(cx), (1, 0, 2))
+    Cu[: n + 1] = np.transpose(np.array(cu), (1, 0, 2))
+    return Cx, Cu

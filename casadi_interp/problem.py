@@ -90,6 +90,34 @@ def _gauss_legendre(npts: int) -> tuple[np.ndarray, np.ndarray]:
     return 0.5 * (x + 1), 0.5 * w  # on [0, 1]
 
 
+@dataclass(frozen=True)
+class Rows:
+    """One constraint block of the NLP: lo <= expr <= hi, one label (family, joint or
+    component, time as a fraction of T) per row."""
+
+    expr: Any
+    lo: np.ndarray
+    hi: np.ndarray
+    labels: tuple
+
+    @staticmethod
+    def equal(expr, label: str) -> Rows:
+        """expr = 0, labelled (label, component, T)."""
+        n = expr.numel()
+        return Rows(expr, np.zeros(n), np.zeros(n), tuple((label, j, 1.0) for j in range(n)))
+
+
+def limit_rows(expr, lo: np.ndarray, hi: np.ndarray, label: str, times: np.ndarray) -> Rows:
+    """One limit family (eq. 13) at every constraint point: rows of ``expr`` (m, points) per
+    joint with a finite bound, lo[j] <= expr[j, :] <= hi[j]; joints with infinite limits drop."""
+    joints = [j for j in range(expr.shape[0]) if np.isfinite(lo[j]) or np.isfinite(hi[j])]
+    npts = times.size
+    return Rows(ca.vertcat(*[expr[j, :].T for j in joints]) if joints else ca.MX(0, 1),
+                np.concatenate([np.full(npts, lo[j]) for j in joints] or [np.zeros(0)]),
+                np.concatenate([np.full(npts, hi[j]) for j in joints] or [np.zeros(0)]),
+                tuple((label, j, t) for j in joints for t in times))  # fmt: skip
+
+
 class Problem:
     """The built NLP for one robot and one :class:`ProblemSpec`."""
 
@@ -143,34 +171,23 @@ class Problem:
         Q, QD = deriv(0), deriv(1)
         QDD = deriv(2)
         lim = robot.limits
-        g_blocks, lbg, ubg, names = [], [], [], []
-
-        def bound(expr_rows, lo, hi, label):
-            """Limit rows (m, npts); joints with infinite limits are dropped."""
-            for j in range(m):
-                if not (np.isfinite(lo[j]) or np.isfinite(hi[j])):
-                    continue
-                g_blocks.append(expr_rows[j, :].T)
-                lbg.append(np.full(npts, lo[j]))
-                ubg.append(np.full(npts, hi[j]))
-                names.extend((label, j, t) for t in self.point_times)
-
         mg = cast(float, spec.margin)  # a float after ProblemSpec.__post_init__
         half = 0.5 * (lim.q_max - lim.q_min)
         shrink = np.where(np.isfinite(half), mg * 0.1 * half, 0.0)
-        bound(Q, lim.q_min + shrink, lim.q_max - shrink, "position")
         one = np.ones(m) * (1 - mg)
-        bound(QD / lim.v_max, -one, one, "velocity")
+        pt = self.point_times
+        blocks = [limit_rows(Q, lim.q_min + shrink, lim.q_max - shrink, "position", pt),
+                  limit_rows(QD / lim.v_max, -one, one, "velocity", pt)]  # fmt: skip
         a_max = cast(np.ndarray, lim.a_max)  # arrays after Limits.__post_init__
         j_max = cast(np.ndarray, lim.j_max)
         if np.any(np.isfinite(a_max)):
-            bound(QDD / a_max, -one, one, "acceleration")
+            blocks.append(limit_rows(QDD / a_max, -one, one, "acceleration", pt))
         if np.any(np.isfinite(j_max)) and n >= 3:
-            bound(deriv(3) / j_max, -one, one, "jerk")
+            blocks.append(limit_rows(deriv(3) / j_max, -one, one, "jerk", pt))
         rnea = robot.symbolic["inverse_dynamics"].map(npts)
         TAU = rnea(Q, QD, QDD)
         if np.any(np.isfinite(lim.tau_max)):
-            bound(TAU / lim.tau_max, -one, one, "torque")
+            blocks.append(limit_rows(TAU / lim.tau_max, -one, one, "torque", pt))
 
         # end pose and twist (eq. 8)
         qT, qdT = X[k][0, :].T, (X[k][1, :].T if n >= 2 else U[k - 1].T)
@@ -185,23 +202,19 @@ class Problem:
         if spec.formulation == "reach":
             for expr, label in ((pk - p_t, "target position"), (rot_err, "target orientation"),
                                 (twk - tw_t, "target twist")):  # fmt: skip
-                g_blocks.append(expr)
-                lbg.append(np.zeros(expr.numel()))
-                ubg.append(np.zeros(expr.numel()))
-                names.extend((label, j, 1.0) for j in range(expr.numel()))
-            g_blocks.append(ca.trace(Re))
-            lbg.append(np.array([-0.5]))
-            ubg.append(np.array([np.inf]))
-            names.append(("target orientation branch", 0, 1.0))
+                blocks.append(Rows.equal(expr, label))
+            blocks.append(Rows(ca.trace(Re), np.array([-0.5]), np.array([np.inf]),
+                               (("target orientation branch", 0, 1.0),)))  # fmt: skip
             objective = self._smoothness(spec, X, U, dt, robot)
         else:
             objective = loss
 
-        g = ca.vertcat(*g_blocks)
-        self.lbg, self.ubg = np.concatenate(lbg), np.concatenate(ubg)
+        g = ca.vertcat(*[b.expr for b in blocks])
+        self.lbg = np.concatenate([b.lo for b in blocks])
+        self.ubg = np.concatenate([b.hi for b in blocks])
         opti.minimize(objective)
         opti.subject_to(opti.bounded(self.lbg, g, self.ubg))
-        self.constraint_names = names
+        self.constraint_names = [lab for b in blocks for lab in b.labels]
         self.nlp = {"x": opti.x, "p": opti.p, "f": opti.f, "g": g}
         self.residual = resid
         # helpers on (x, p): the paper's loss, end pose/twist, orientation error

@@ -35,9 +35,10 @@ from functools import lru_cache
 import numpy as np
 
 from ..errors import SolverError
+from ..integrator import point_maps, time_maps
 from . import sqp_core
 from .base import SolveReport
-from .sqp import SqpBackend, point_maps, time_maps
+from .sqp import SqpBackend
 
 REG = 1e-4  # the proximal weight on W, relative to |W_0|² (H only: the minimiser stays)
 

@@ -14,7 +14,6 @@ Gauss–Newton on the end residual.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
@@ -22,72 +21,11 @@ import numpy as np
 from ..codegen.build import compiled_functions
 from ..errors import SolverError
 from ..goal import GoalSpec
-from ..integrator import taylor_matrices
+from ..integrator import point_maps, time_maps
 from ..problem import _gauss_legendre
 from . import sqp_core
 from .base import SolveReport
-
-ND = 4  # at least q, q̇, q̈, q⃛ carried at every point (zero above the chain order)
-
-
-@dataclass
-class Block:
-    """Rows lo <= value <= hi with their Jacobian in U (k·m columns) and one label per row."""
-
-    name: str
-    value: np.ndarray
-    jac: np.ndarray
-    lo: np.ndarray
-    hi: np.ndarray
-    labels: list
-
-
-def _knot_maps(n: int, k: int, dt: float) -> tuple[list[np.ndarray], list[np.ndarray]]:
-    """Sx[i] (n, n), Su[i] (n, k): the state at knot i is Sx[i] x_0 + Su[i] u, i = 0..k."""
-    A, B = taylor_matrices(n, dt)
-    Sx, Su = [np.eye(n)], [np.zeros((n, k))]
-    for i in range(k):
-        Sx.append(A[:n] @ Sx[i])
-        su = A[:n] @ Su[i]
-        su[:, i] += B[:n]
-        Su.append(su)
-    return Sx, Su
-
-
-def time_maps(n: int, k: int, dt: float, times) -> tuple[np.ndarray, np.ndarray]:
-    """Cx (ND, N, n), Cu (ND, N, k) at arbitrary times [s] in [0, k·dt] (eq. 9): a time on a
-    knot belongs to the interval before it (so T is the end of the last interval)."""
-    Sx, Su = _knot_maps(n, k, dt)
-    nd = max(ND, n + 1)
-    times = np.atleast_1d(np.asarray(times, float))
-    Cx, Cu = np.zeros((nd, times.size, n)), np.zeros((nd, times.size, k))
-    for j, t in enumerate(times):
-        i = min(max(int(np.ceil(t / dt - 1e-12)) - 1, 0), k - 1)
-        E, F = taylor_matrices(n, (t / dt - i) * dt)
-        u = E @ Su[i]
-        u[:, i] += F
-        Cx[: n + 1, j] = E @ Sx[i]
-        Cu[: n + 1, j] = u
-    return Cx, Cu
-
-
-def point_maps(n: int, k: int, dt: float, fracs) -> tuple[np.ndarray, np.ndarray]:
-    """Cx (ND, P, n), Cu (ND, P, k): derivative r of one joint at each point (interval i,
-    fraction f of it, in time order) is Cx[r] x_0 + Cu[r] u for that joint."""
-    Sx, Su = _knot_maps(n, k, dt)
-    cx, cu = [], []
-    maps = [taylor_matrices(n, f * dt) for f in fracs]
-    for i in range(k):
-        for E, F in maps:
-            u = E @ Su[i]
-            u[:, i] += F
-            cx.append(E @ Sx[i])
-            cu.append(u)
-    P, nd = len(cx), max(ND, n + 1)
-    Cx, Cu = np.zeros((nd, P, n)), np.zeros((nd, P, k))
-    Cx[: n + 1] = np.transpose(np.array(cx), (1, 0, 2))
-    Cu[: n + 1] = np.transpose(np.array(cu), (1, 0, 2))
-    return Cx, Cu
+from .linear_rows import Block, linear_rows
 
 
 class SqpBackend:
@@ -237,39 +175,9 @@ class SqpBackend:
 
     # ---- one solve ----------------------------------------------------------------------------
     def _linear_blocks(self, X0, Cx, Cu, CxT, CuT):
-        """Limit rows that are linear in U: (G, c, lo, hi, labels) with value G·vec(U) + c; and
-        with end "smooth", q^(r)(T) = 0 for r = 2 … n−1."""
-        lim, m, mg = self.robot.limits, self.m, self.spec.margin
-        half = 0.5 * (lim.q_max - lim.q_min)
-        shrink = np.where(np.isfinite(half), mg * 0.1 * half, 0.0)
-        one = np.ones(m) * (1 - mg)
-        specs = [(0, 1.0, lim.q_min + shrink, lim.q_max - shrink, "position"),
-                 (1, lim.v_max, -one, one, "velocity")]  # fmt: skip
-        if np.any(np.isfinite(lim.a_max)) and self.n >= 2:
-            specs.append((2, lim.a_max, -one, one, "acceleration"))
-        if np.any(np.isfinite(lim.j_max)) and self.n >= 3:
-            specs.append((3, lim.j_max, -one, one, "jerk"))
-        G, c, lo, hi, labels = [], [], [], [], []
-        for r, scale, lo_r, hi_r, name in specs:
-            s = np.broadcast_to(np.asarray(scale, float), (m,))
-            joints = [j for j in range(m) if np.isfinite(s[j]) and
-                      (np.isfinite(lo_r[j]) or np.isfinite(hi_r[j]))]  # fmt: skip
-            full = np.kron(Cu[r], np.eye(m)) / np.tile(s, self.P)[:, None]  # rows p·m + j
-            off = ((Cx[r] @ X0) / s).ravel()
-            rows = np.array([p * m + j for p in range(self.P) for j in joints], dtype=int)
-            G.append(full[rows])
-            c.append(off[rows])
-            lo.append(np.tile(lo_r[joints], self.P))
-            hi.append(np.tile(hi_r[joints], self.P))
-            labels += [(name, j, t) for t in self.times for j in joints]
-        if self.end == "smooth" and self.spec.formulation != "paper":
-            for r in range(2, self.n):
-                G.append(np.kron(CuT[r], np.eye(m)))
-                c.append((CxT[r] @ X0).ravel())
-                lo.append(np.zeros(m))
-                hi.append(np.zeros(m))
-                labels += [(f"end derivative {r}", j, 1.0) for j in range(m)]
-        return np.vstack(G), np.concatenate(c), np.concatenate(lo), np.concatenate(hi), labels
+        """See :func:`casadi_interp.solvers.linear_rows.linear_rows`."""
+        return linear_rows(self.robot.limits, self.spec, self.times, self.end, X0, Cx, Cu,
+                           CxT, CuT)  # fmt: skip
 
     def _objective(self, X0, dt):
         """S(U) = Σ W (Gx X0 + Gq U)² over Gauss–Legendre nodes: (Gx X0, Gq, W)."""
