@@ -39,7 +39,6 @@ from .attempt import (
     loss_of,
     objective_of,
     record,
-    rng,
     with_report,
 )
 from .duration import plan_min_time
@@ -49,9 +48,9 @@ from .outcome import make_result
 from .problem import ProblemSpec
 from .result import AttemptRecord, PlanResult
 from .robot.model import Robot
-from .solvers import SolveReport, check_solver
+from .seeding import Seeders
+from .solvers import check_solver
 from .target import JointTarget, Target, Waypoint, unreachable_reason
-from .task import TaskSpec
 from .trajectory import Trajectory
 
 log = logging.getLogger(__name__)
@@ -60,7 +59,7 @@ EFFORTS = ("fast", "best")
 
 
 # ---- the planner --------------------------------------------------------------------------------
-class Planner:
+class Planner(Seeders):
     """A built problem and solver for one robot and structure; ``plan`` re-solves it for any
     target, start state and duration without rebuilding.
 
@@ -122,95 +121,6 @@ class Planner:
         if fallback:
             out.append(Attempt("reach/ik-seeded/ipopt", dense, Seed.IK, "ipopt"))
         return tuple(out)
-
-    # ---- initial guesses: each returns (guesses, build time, record of work done, why none) ---
-    def _paper_seed(self, case: Case, best: Candidate | None):
-        """Stage 1 of the IK-free seed: solve eq. (12) at the knots (the paper's method) and
-        keep its end state (q_T, q̇_T), each joint at its nearest turn to the start, as the
-        joint-space goal of a minimum-jerk initial guess. Computed once per plan call."""
-        if case.stage1 is not None:
-            guesses, _, _, why = case.stage1
-            return guesses, 0.0, None, why
-        s = case.spec
-        end, loss, rep, build_time = self._stage1(case)
-        stage1 = AttemptRecord("stage 1 (eq. 12 at the knots)", rep.status, loss <= 1e-4,
-                               rep.iterations, rep.solve_time, rep.message,
-                               stage1_loss=loss, loss_history=rep.loss_history,
-                               objective_history=rep.objective_history,
-                               violation_history=rep.violation_history)  # fmt: skip
-        if loss > 1e-4:  # eq. (12) stalled in a local minimum: its end state is no goal
-            case.stage1 = ([], 0.0, stage1, f"stage 1 stalled at loss {loss:.2e}")
-        else:
-            x0 = seed.steer_controls(s.order, s.intervals, case.X0, end, case.T).ravel()
-            case.stage1 = ([x0], 0.0, stage1, "")
-        guesses, _, rec, why = case.stage1
-        return guesses, build_time, rec, why
-
-    def stage1(self, target: Target, duration: float, start: np.ndarray,
-               solver: str = SQP) -> tuple[np.ndarray, float, SolveReport, float]:  # fmt: skip
-        """The paper's own problem, eq. (12) at the knots, from seeded perturbed guesses:
-        (end state (order, dof) as a joint-space goal — each joint at its nearest turn to the
-        start, derivatives above q̇ zeroed —, the loss with angles modulo 2π, the solver's
-        report, build time [s])."""
-        case = Case(np.asarray(start, float), target, float(duration), self.spec)
-        return self._stage1(case, solver)
-
-    def _stage1(self, case: Case, solver: str = SQP):
-        s = case.spec
-        task = s.task
-        if task is not None:  # the goals' residuals, limits at the knots; no workspace rows
-            task = TaskSpec(task.goals)
-            task = None if task.classic else task
-        pspec = ProblemSpec(s.order, s.intervals, "paper", 0, s.smoothness, task=task)
-        target, duration, start = case.target, case.T, case.X0
-        # the dense SQP: Gauss–Newton on the residual with an ℓ1-merit line search (31/31
-        # random and Table IV targets reached loss < 1e-12, where CasADi's sqpmethod stalled
-        # on 1 of 20: benchmarks/bench_sqp.py)
-        built = self._build(pspec, solver)
-        X0 = np.asarray(start, float)
-        p = built.problem.parameters(X0, target, duration, case.via)
-        rep = self._perturbed(built, p, scale=0.1)
-        loss = loss_of(built, rep.x, p)
-        end = Trajectory(duration, X0, rep.x.reshape(s.intervals, -1)).knots[-1].copy()
-        end[0] = seed.nearest_turn(self.robot, end[0], X0[0])
-        end[2:] = 0.0
-        return end, loss, rep, built.build_time
-
-    def _previous_seed(self, case: Case, best: Candidate | None):
-        if best is None or not best.check.target_reached:
-            return [], 0.0, None, None  # refining limits only helps a plan that reaches it
-        return [best.report.x], 0.0, None, ""
-
-    def _ik_seed(self, case: Case, best: Candidate | None):
-        robot, s = self.robot, case.spec
-        sols = seed.ik_solutions(robot, case.target, rng(7), q_ref=case.X0[0])
-        if not sols:
-            return [], 0.0, None, "no IK solution within limits"
-        guesses = []
-        for q_star in sols[:3]:  # the closest IK branches, one NLP each until success
-            end = np.zeros_like(case.X0)
-            end[0] = q_star
-            if s.order >= 2:
-                end[1] = seed.goal_velocity(robot, q_star, case.target)
-            guesses.append(seed.steer_controls(s.order, s.intervals, case.X0, end, case.T).ravel())
-        return guesses, 0.0, None, ""
-
-    def _perturbed(self, built: Built, p: np.ndarray, trials: int = 3,
-                   scale: float = 0.3) -> SolveReport:  # fmt: skip
-        """Solve from seeded random guesses until the paper's loss is ~0; the best is kept."""
-        best: tuple[float, SolveReport] | None = None
-        iters, spent = 0, 0.0
-        for trial in range(trials):
-            rep = built.backend.solve(scale * rng(trial).standard_normal(built.problem.n_x), p)
-            iters, spent = iters + rep.iterations, spent + rep.solve_time
-            loss = loss_of(built, rep.x, p)
-            if best is None or loss < best[0]:
-                best = (loss, rep)
-            if loss < 1e-12:  # the paper reports 6.27e-12
-                break
-        if best is None:  # pragma: no cover - trials >= 1
-            raise ValueError("trials must be >= 1")
-        return with_report(best[1], iterations=iters, solve_time=spent)
 
     def _run(self, attempt: Attempt, case: Case, guesses: list[np.ndarray]) -> Candidate:
         """Solve ``attempt`` from each guess in turn; the first that passes the dense check
