@@ -1,4 +1,5 @@
-"""The ``casadi-interp`` command line: paper, plan, robots, inspect, codegen, cache.
+"""The ``casadi-interp`` command line: paper, plan, robots, inspect, codegen, cache, batch and
+reachmap.
 
 ``main(argv) -> int`` parses, runs one command, and turns every library error into a one-line
 message with a non-zero exit status."""
@@ -10,8 +11,9 @@ import traceback
 from collections.abc import Sequence
 
 from ..errors import CasadiInterpError
-from .commands import COMMANDS, Status, _logging
+from .commands import COMMANDS
 from .parser import PROG, UsageError, build_parser
+from .progress import Status, _logging
 
 __all__ = ["main", "build_parser"]
 
