@@ -46,7 +46,6 @@ def cmd_paper(args, status) -> int:
     return 0
 
 
-
 def _overrides(args) -> dict:
     o: dict = {}
     if args.robot is not None:
