@@ -124,6 +124,9 @@ class Case:
         return verify.check(traj, robot, self.target, via=self.via, collision=self.collision)
 
     def params(self, built: Built) -> np.ndarray:
+        if self.collision is not None:  # this call's obstacles: numbers of the built problem
+            return built.problem.parameters(self.X0, self.target, self.T, self.via,
+                                            self.collision)  # type: ignore[call-arg]
         return built.problem.parameters(self.X0, self.target, self.T, self.via)
 
 

@@ -22,7 +22,7 @@ from typing import Any, cast
 
 import numpy as np
 
-from .collision.smooth import distance_rows
+from .collision.smooth import distance_rows, obstacle_groups, obstacle_numbers, obstacle_structure
 from .errors import InputError
 from .goal import GoalSpec, goal_params
 from .problem import ProblemSpec
@@ -34,7 +34,11 @@ END_MODES = ("free", "smooth")
 
 @dataclass(frozen=True)
 class CollisionSpec:
-    """Obstacles (base frame), the floor z = 0 and self-collision, with a clearance [m]."""
+    """Obstacles (base frame), the floor z = 0 and self-collision, with a clearance [m].
+
+    What shapes the NLP (``key``: each obstacle's kind and exempt links, the floor, radii,
+    allowed pairs) is compared and hashed; the obstacles' numbers are NLP parameters
+    (:meth:`numbers`), so one built problem serves any obstacles of the same structure."""
 
     obstacles: tuple = field(default=(), compare=False)
     floor: bool = False
@@ -43,24 +47,25 @@ class CollisionSpec:
     radii: tuple[tuple[str, float], ...] = ()
     allowed_pairs: tuple[tuple[str, str], ...] = ()
     model: Any = field(default=None, compare=False, hash=False, repr=False)
-    key: tuple = field(default=(), repr=False)  # the obstacles' numbers: what eq/hash compare
+    key: tuple = field(default=(), repr=False)  # the obstacles' structure: what eq/hash compare
 
     def __post_init__(self):
-        object.__setattr__(self, "key", tuple(_obstacle_key(ob) for ob in self.obstacles))
+        object.__setattr__(self, "key", tuple(obstacle_structure(ob) for ob in self.obstacles))
 
-    def rows(self, robot: Robot, q):
-        """The smooth distance rows (conservative) at the symbolic configuration q."""
+    @property
+    def n_params(self) -> int:
+        return self.numbers().size
+
+    def numbers(self) -> np.ndarray:
+        """The obstacles' numbers, the floor first (:func:`collision.smooth.obstacle_numbers`)."""
+        groups = obstacle_groups(self.model, self.obstacles, self.floor)
+        return np.concatenate([obstacle_numbers(ob) for _, ob in groups] or [np.zeros(0)])
+
+    def rows(self, robot: Robot, q, params=None):
+        """The smooth distance rows (conservative) at the symbolic configuration q, the
+        obstacles' numbers the symbols ``params`` (None: constants)."""
         return distance_rows(robot, self.model, self.obstacles, self.self_collision, q,
-                             floor=self.floor)  # fmt: skip
-
-
-def _obstacle_key(ob: Any) -> tuple:
-    vals = []
-    for name in getattr(ob, "__dataclass_fields__", {}):
-        v = getattr(ob, name)
-        vals.append((name, np.asarray(v, float).tobytes() if not isinstance(v, (str, tuple))
-                     or isinstance(v, tuple) and v and not isinstance(v[0], str) else v))
-    return (type(ob).__name__, tuple(vals))
+                             floor=self.floor, params=params)  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -84,16 +89,26 @@ class TaskProblem:
     def __init__(self, robot: Robot, spec: ProblemSpec, task: TaskSpec):
         self.robot, self.spec, self.task = robot, spec, task
         self.n_x = spec.intervals * robot.dof
-        self.n_goal = sum(g.n_params for g in task.goals)
+        #: the goals' numbers, then the obstacles' (parameters of the distance rows)
+        self.n_obstacle = task.collision.n_params if task.collision is not None else 0
+        self.n_goal = sum(g.n_params for g in task.goals) + self.n_obstacle
         self.n_p = spec.order * robot.dof + self.n_goal + (len(task.goals) - 1) + 1
 
     def parameters(self, start: np.ndarray, target, duration: float,
-                   via: Sequence[Waypoint] = ()) -> np.ndarray:  # fmt: skip
+                   via: Sequence[Waypoint] = (),
+                   collision: CollisionSpec | None = None) -> np.ndarray:  # fmt: skip
+        """p for one call; ``collision``: this call's obstacles (same structure as the
+        task's; None: the task's own)."""
         m = self.robot.dof
         # a Waypoint's target is never None after its __post_init__ (q= becomes a JointTarget)
         gps = [goal_params(target, m)] + [goal_params(cast("Target | JointTarget", w.target), m)
                                           for w in via]  # fmt: skip
-        return np.concatenate([np.asarray(start, float).ravel(), *gps,
+        coll = collision if collision is not None else self.task.collision
+        obs = coll.numbers() if coll is not None and self.n_obstacle else np.zeros(0)
+        if obs.size != self.n_obstacle:
+            raise ValueError(f"collision: {obs.size} obstacle numbers for a problem built with"
+                             f" {self.n_obstacle}")  # fmt: skip
+        return np.concatenate([np.asarray(start, float).ravel(), *gps, obs,
                                [w.time for w in via], [float(duration)]])  # fmt: skip
 
     def unpack(self, p: np.ndarray):

@@ -58,6 +58,30 @@ def test_a_sphere_on_the_straight_path_is_avoided(irb):
                               clearance=0.01).violations  # fmt: skip  # it was in the way
 
 
+def test_one_built_problem_serves_obstacles_of_the_same_structure(irb):
+    """The obstacles' numbers are NLP parameters: a second sphere elsewhere reuses the built
+    problem (no new build), and each plan keeps clear of its own sphere by brute force."""
+    from casadi_interp import attempt
+
+    ((target, q_star, _),) = witnessed_targets(irb, 1, seed=21)
+    model = irb.collision_model()
+    planner = ci.Planner(irb)
+    spheres = [ci.Sphere(center=irb.fk(f * q_star)[:3, 3], radius=r)
+               for f, r in ((0.5, 0.04), (0.35, 0.05))]  # fmt: skip
+    sizes = []
+    for sphere in spheres:
+        res = planner.plan(target, 2.0, obstacles=[sphere], clearance=0.01)
+        sizes.append(len(attempt._BUILT))
+        worst = min(np.linalg.norm(pts - sphere.center, axis=1).min() - r - sphere.radius
+                    for q in res.trajectory.position(np.linspace(0.0, 2.0, 1001))
+                    for _, pts, r in _capsule_points(irb, model, q, n=25))  # fmt: skip
+        assert worst >= 0.01 - 2e-3
+        unconstrained = ci.plan(irb, target, 2.0)
+        assert ci.collision.check(irb, model, unconstrained.trajectory, None, [sphere],
+                                  clearance=0.01).violations  # fmt: skip  # in the way
+    assert sizes[1] == sizes[0]  # the second sphere built nothing new
+
+
 def test_floor_on_table4_says_the_target_itself_is_below_the_floor(irb):
     res = ci.plan(irb, ci.paper_target(), 2.0, floor=True, raise_on_failure=False)
     assert not res.success and res.status == "collision"

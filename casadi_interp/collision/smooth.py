@@ -32,7 +32,8 @@ from ..symbolic.kinematics import const, link_frames
 from .model import CollisionModel
 from .shapes import Box, Capsule, Obstacle, Plane, Sphere
 
-__all__ = ["distance_rows", "sphere_cover", "default_floor", "obstacle_groups"]
+__all__ = ["distance_rows", "sphere_cover", "default_floor", "obstacle_groups",
+           "obstacle_numbers", "obstacle_structure"]
 
 
 def default_floor(model: CollisionModel) -> Plane:
@@ -88,8 +89,8 @@ def _point_segment(c, a, b, degenerate: bool, eps: float):
     return _norm(c - a - t * d, eps)
 
 
-def _box_sdf(p, half: np.ndarray, eps: float):
-    q = ca.fabs(p) - const(half)
+def _box_sdf(p, half, eps: float):
+    q = ca.fabs(p) - half
     outside = ca.sqrt(ca.sumsqr(ca.fmax(q, 0)) + eps * eps) - eps
     return outside + ca.fmin(ca.mmax(q), 0)
 
@@ -98,31 +99,51 @@ def _to_world(R, p, x: np.ndarray):
     return p + ca.mtimes(R, const(x)) if np.any(x) else p
 
 
-def _obstacle_rows(ob, caps_w, caps, link, key, tol, eps):
+def obstacle_numbers(ob: Obstacle) -> np.ndarray:
+    """The obstacle's numbers as NLP parameters: a Plane (normal, offset), a Sphere (center,
+    radius), a Capsule (a, b, radius), a Box (center, half sizes, rotation row-major)."""
+    if isinstance(ob, Plane):
+        return np.r_[ob.normal, ob.offset]
+    if isinstance(ob, Sphere):
+        return np.r_[ob.center, ob.radius]
+    if isinstance(ob, Capsule):
+        return np.r_[ob.a, ob.b, ob.radius]
+    return np.r_[ob.center, ob.half, ob.rotation.ravel()]
+
+
+def obstacle_structure(ob: Obstacle) -> tuple:
+    """What shapes an obstacle's rows besides its numbers: its kind, exempt links, and for a
+    capsule whether it is a point (a = b)."""
+    deg = isinstance(ob, Capsule) and ob.length == 0
+    return (type(ob).__name__, ob.exempt, deg)
+
+
+def _obstacle_rows(ob, P, caps_w, caps, link, key, tol, eps):
+    """Rows of one obstacle whose numbers are the symbols P (laid out as
+    :func:`obstacle_numbers`) against one link's capsules."""
     rows, labels = [], []
     for k, ((a, b), cap) in enumerate(zip(caps_w, caps)):
         tag = f"{key}: {link}[{k}]"
         L0 = cap.length == 0
         if isinstance(ob, Plane):
-            n = const(ob.normal)
             for end, x in (("a", a),) if L0 else (("a", a), ("b", b)):
-                rows.append(ca.dot(n, x) - ob.offset - cap.radius)
+                rows.append(ca.dot(P[0:3], x) - P[3] - cap.radius)
                 labels.append(f"{tag} end {end}")
         elif isinstance(ob, Sphere):
-            rows.append(_point_segment(const(ob.center), a, b, L0, eps) - ob.radius - cap.radius)
+            rows.append(_point_segment(P[0:3], a, b, L0, eps) - P[3] - cap.radius)
             labels.append(tag)
         elif isinstance(ob, Capsule):
             deg = ob.length == 0
             centres, R = sphere_cover(cap, tol)
             for j, c in enumerate(_ball_centres(a, b, centres, cap)):
-                d = _point_segment(c, const(ob.a), const(ob.b), deg, eps)
-                rows.append(d - ob.radius - R)
+                d = _point_segment(c, P[0:3], P[3:6], deg, eps)
+                rows.append(d - P[6] - R)
                 labels.append(f"{tag} ball {j}")
-        else:  # Box
+        else:  # Box: rotation row-major, so reshape (column-major) gives Rᵀ
             centres, R = sphere_cover(cap, tol)
-            Rt, c0 = const(ob.rotation.T), const(ob.center)
+            Rt, c0 = ca.reshape(P[6:15], 3, 3), P[0:3]
             for j, c in enumerate(_ball_centres(a, b, centres, cap)):
-                rows.append(_box_sdf(ca.mtimes(Rt, c - c0), ob.half, eps) - R)
+                rows.append(_box_sdf(ca.mtimes(Rt, c - c0), P[3:6], eps) - R)
                 labels.append(f"{tag} ball {j}")
     return rows, labels
 
@@ -145,10 +166,15 @@ def distance_rows(
     floor: bool | Plane = True,
     tolerance: float = 0.005,
     eps: float = 1e-6,
+    params: ca.SX | None = None,
 ) -> tuple[ca.SX, list[str]]:
     """Signed-distance rows [m] (column SX) of the arm against the floor, each obstacle and
     itself, as functions of ``q_sym`` (dof SX), with one label per row
     ("<group>: <link>[<capsule>] <part>"; groups as in :func:`min_clearance`).
+
+    ``params``: symbols for the obstacles' numbers (:func:`obstacle_numbers` of each group in
+    order, floor first), so one built problem serves any obstacles of the same structure;
+    None: the numbers are constants.
 
     A constraint row ≥ m guarantees a true clearance ≥ m; rows underestimate it by at most
     ``tolerance`` + ``eps`` [m] (exact for planes). See the module docstring."""
@@ -168,11 +194,23 @@ def distance_rows(
              for (R, p), caps in zip(frames, model.capsules)]  # fmt: skip
     rows: list = []
     labels: list[str] = []
-    for key, ob in groups:
+    numbers = [obstacle_numbers(ob) for _, ob in groups]
+    syms: ca.SX | ca.DM
+    if params is None:
+        syms = const(np.concatenate(numbers)) if numbers else ca.DM(0, 1)
+    else:
+        syms = params
+    if syms.numel() != sum(v.size for v in numbers):
+        raise InputError(f"params: {syms.numel()} symbols for"
+                         f" {sum(v.size for v in numbers)} obstacle numbers")  # fmt: skip
+    off = 0
+    for (key, ob), vals in zip(groups, numbers):
+        P, off = syms[off: off + vals.size], off + vals.size
         for i, link in enumerate(model.links):
             if link in ob.exempt:
                 continue
-            r, lab = _obstacle_rows(ob, world[i], model.capsules[i], link, key, tolerance, eps)
+            r, lab = _obstacle_rows(ob, P, world[i], model.capsules[i], link, key, tolerance,
+                                    eps)  # fmt: skip
             rows += r
             labels += lab
     if self_collision:

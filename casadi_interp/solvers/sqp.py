@@ -75,14 +75,20 @@ class SqpBackend:
         tau = robot.symbolic["inverse_dynamics"](q, qd, qdd) / ca.DM(self.tau_scale)
         outs = [tau, ca.densify(ca.jacobian(tau, z))]
         self.n_dist, self.dist_labels = 0, []
+        n_goal = sum(g.n_params for g in self.goals)
+        n_obs = getattr(self.problem, "n_obstacle", 0)  # obstacles' numbers follow the goals'
+        op = ca.SX.sym("op", n_obs)
         if self.collision is not None:  # distance rows at every constraint point (q only)
-            dist, self.dist_labels = self.collision.rows(robot, q)
+            dist, self.dist_labels = self.collision.rows(robot, q, op)
             self.n_dist = dist.numel()
             outs += [dist, ca.densify(ca.jacobian(dist, q))]
-        per_point = ca.Function("point_rows", [q, qd, qdd], outs)
+        # the obstacles' numbers only when there are any: CasADi's C for a mapped empty input
+        # does not compile (casadi_copy(0, 0, 0 + i*0))
+        pin = [q, qd, qdd] + ([op] if n_obs else [])
+        per_point = ca.Function("point_rows", pin, outs)
         # every goal's rows at its own state, one block per goal
         QG, QDG = ca.SX.sym("qg", m, G), ca.SX.sym("qdg", m, G)
-        GP = ca.SX.sym("gp", sum(g.n_params for g in self.goals))
+        GP = ca.SX.sym("gp", n_goal + n_obs)
         rows, resid, lo, hi, self.goal_labels, off = [], [], [], [], [], 0
         for j, g in enumerate(self.goals):
             gp = GP[off: off + g.n_params]
@@ -115,13 +121,14 @@ class SqpBackend:
         Q, QD, QDD = (ca.MX.sym(nm, m, P) for nm in ("Q", "QD", "QDD"))
         QGm, QDGm = ca.MX.sym("QG", m, G), ca.MX.sym("QDG", m, G)
         GPm = ca.MX.sym("GP", GP.numel())
-        pts = per_point.map(P)(Q, QD, QDD)
+        PTS = [Q, QD, QDD] + ([GPm[n_goal:]] if n_obs else [])  # numbers broadcast by map
+        pts = per_point.map(P)(*PTS)
         pts = list(pts) if isinstance(pts, (list, tuple)) else [pts]
         e, de, loss = goal_fn(QGm, QDGm, GPm)
         ins = [Q, QD, QDD, QGm, QDGm, GPm]
         fn_mx = ca.Function("sqp_nl", ins, [*pts, e, de, loss])
         self.fn = fn_mx.expand()
-        vals = ca.Function("point_vals", [q, qd, qdd], [outs[0]] + outs[2:3]).map(P)(Q, QD, QDD)
+        vals = ca.Function("point_vals", pin, [outs[0]] + outs[2:3]).map(P)(*PTS)
         vals = list(vals) if isinstance(vals, (list, tuple)) else [vals]
         e_v, _, loss_v = goal_fn(QGm, QDGm, GPm)
         fn_val_mx = ca.Function("sqp_nl_val", ins, [*vals, e_v, loss_v])
