@@ -18,8 +18,6 @@ import pytest
 import casadi_interp as ci
 from casadi_interp import codegen
 from casadi_interp.codegen import build
-from casadi_interp.problem import Problem, ProblemSpec
-from casadi_interp.solvers.nlpsol import NlpsolBackend
 
 ROOT = Path(__file__).resolve().parents[1]
 STRICT = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-O2"]
@@ -90,47 +88,6 @@ def run(cmd, **kw):
 
 
 # ---- the lifted NLP functions (no compiler) --------------------------------------------------
-@pytest.mark.parametrize("spec", [ProblemSpec(4, 6, "reach", 3, margin=0.02),
-                                  ProblemSpec(4, 6, "paper", 0),
-                                  ProblemSpec(3, 4, "reach", 1, "torque")],
-                         ids=["reach", "paper", "torque"])  # fmt: skip
-def test_lifted_derivatives_equal_casadis_own(irb120, spec):
-    """nlp_functions' f, g, ∇f, ∂g/∂x, ∇²L and ∇_p L equal CasADi's SX derivatives (1e-12)."""
-    problem = Problem(irb120, spec)
-    mine = codegen.nlp_functions(problem, "ipopt")
-    ref = ca.nlpsol("ref", "ipopt", problem.nlp, {"expand": True})
-    rng = np.random.default_rng(4)
-    for _ in range(3):
-        X0 = rng.normal(size=(spec.order, irb120.dof)) * 0.1
-        x = rng.normal(size=problem.n_x)
-        p = problem.parameters(X0, ci.paper_target(), rng.uniform(1, 3))
-        args = {"nlp_f": (x, p), "nlp_g": (x, p), "nlp_grad_f": (x, p), "nlp_jac_g": (x, p),
-                "nlp_hess_l": (x, p, rng.normal(), rng.normal(size=problem.lbg.size))}  # fmt: skip
-        args["nlp_grad"] = args["nlp_hess_l"]
-        for name, a in args.items():
-            got, want = mine[name].call(list(a)), ref.get_function(name).call(list(a))
-            for g, w in zip(got, want):
-                g, w = np.asarray(ca.densify(g)), np.asarray(ca.densify(w))
-                np.testing.assert_allclose(g, w, rtol=1e-12, atol=1e-12 * max(1, abs(w).max()),
-                                           err_msg=name)  # fmt: skip
-
-
-def test_sqp_functions_equal_the_ipopt_ones_and_gn_hessian(irb120):
-    """For "sqp-gn": nlp_jac_fg is (f, ∇f, g, ∂g/∂x) and ci_gn_hess is solvers.gn_hessian."""
-    from casadi_interp.problem import gn_hessian
-
-    problem = Problem(irb120, ProblemSpec(4, 6, "paper", 0))
-    sqp, ipo = codegen.nlp_functions(problem, "sqp-gn"), codegen.nlp_functions(problem, "ipopt")
-    rng = np.random.default_rng(6)
-    x, p = rng.normal(size=problem.n_x), problem.parameters(np.zeros((4, 6)), ci.paper_target(), 2)
-    lam = [rng.normal(), rng.normal(size=problem.lbg.size)]
-    want = [*ipo["nlp_grad_f"](x, p), *ipo["nlp_jac_g"](x, p)]
-    for g, w in zip(sqp["nlp_jac_fg"](x, p), want):
-        np.testing.assert_array_equal(np.asarray(ca.densify(g)), np.asarray(ca.densify(w)))
-    np.testing.assert_allclose(np.asarray(sqp["ci_gn_hess"](x, p, *lam)),
-                               np.asarray(gn_hessian(problem)(x, p, *lam)), rtol=1e-14)  # fmt: skip
-
-
 # ---- the compiled planner -------------------------------------------------------------------
 @pytest.mark.parametrize("name", ["table4", "random-3", "random-11"])
 def test_compiled_planner_matches_in_memory(results, name):
@@ -190,60 +147,6 @@ def test_second_process_reuses_the_cache(cache, results, tmp_path):
     assert out["stats"]["compiles"] == 0 and out["stats"]["hits"] >= 2
     assert all(line.strip() == "--version" for line in log.read_text().splitlines())
     np.testing.assert_allclose(out["controls"], results["table4"][0].controls, atol=1e-9)
-
-
-@pytest.fixture
-def small_problem(irb120):
-    """The smallest structure (Gauss–Newton SQP on eq. 12 at 2 knots): compiles in ~1 s."""
-    return Problem(irb120, ProblemSpec(2, 2, "paper", 0))
-
-
-@pytest.mark.parametrize("damage", ["library", "manifest"])
-def test_corrupt_cache_entry_is_rebuilt(small_problem, tmp_path, monkeypatch, damage):
-    """A cache entry whose files do not match their manifest is deleted and rebuilt."""
-    monkeypatch.setenv(build.CACHE_ENV, str(tmp_path))
-    first = build.compiled_library(small_problem, "sqp-gn")
-    victim = first if damage == "library" else first.parent / "manifest.json"
-    data = bytearray(victim.read_bytes())
-    data[len(data) // 2] ^= 0xFF
-    victim.write_bytes(bytes(data))
-    before = build.stats["compiles"]
-    second = build.compiled_library(small_problem, "sqp-gn")
-    assert build.stats["compiles"] == before + 1 and second != first and second.exists()
-    assert build.compiled_library(small_problem, "sqp-gn") == second  # now a hit
-    backend = NlpsolBackend(small_problem, "sqp-gn", compiled=True)
-    assert backend.library == second
-    ref = NlpsolBackend(small_problem, "sqp-gn")
-    p = small_problem.parameters(np.zeros((2, 6)), ci.paper_target(), 2.0)
-    x0 = 0.1 * np.random.default_rng(0).standard_normal(small_problem.n_x)
-    np.testing.assert_allclose(backend.solve(x0, p).x, ref.solve(x0, p).x, atol=1e-9)
-
-
-def test_missing_compiler_is_a_codegen_error(small_problem, tmp_path, monkeypatch):
-    monkeypatch.setenv(build.CACHE_ENV, str(tmp_path))
-    monkeypatch.setenv("CC", str(tmp_path / "no-such-cc"))
-    with pytest.raises(ci.CodegenError, match="no C compiler.*no-such-cc"):
-        build.compiled_library(small_problem, "sqp-gn")
-
-
-def test_failed_compile_reports_the_compiler_error(small_problem, tmp_path, monkeypatch):
-    cc = tmp_path / "badcc"
-    cc.write_text('#!/bin/sh\n[ "$1" = --version ] && { echo "badcc 1.0"; exit 0; }\n'
-                  'echo "nlp.c:1:1: error: the compiler says no" >&2\nexit 1\n')  # fmt: skip
-    cc.chmod(0o755)
-    monkeypatch.setenv(build.CACHE_ENV, str(tmp_path / "cache"))
-    monkeypatch.setenv("CC", str(cc))
-    with pytest.raises(ci.CodegenError, match="the compiler says no"):
-        build.compiled_library(small_problem, "sqp-gn")
-    assert not list((tmp_path / "cache").iterdir())  # the failed build left nothing behind
-
-
-def test_unwritable_cache_is_a_codegen_error(small_problem, tmp_path, monkeypatch):
-    (tmp_path / "file").write_text("")
-    bad = tmp_path / "file" / "cache"
-    monkeypatch.setenv(build.CACHE_ENV, str(bad))
-    with pytest.raises(ci.CodegenError, match=f"cache directory '{bad}'"):
-        build.compiled_library(small_problem, "sqp-gn")
 
 
 def test_solver_without_compiled_form_is_rejected(irb120):

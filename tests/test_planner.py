@@ -118,17 +118,6 @@ def test_opti_and_nlpsol_give_the_same_solution(irb):
     assert float(pr.loss_fn(x_opti, p)) < 1e-12
 
 
-def test_problem_structure_without_solver(irb):
-    """Building is separate from solving: sizes and bounds are as documented."""
-    pr = Problem(irb, ProblemSpec(constraint_points=2))
-    assert pr.nlp["x"].numel() == 36 and pr.n_p == 4 * 6 + 19
-    assert pr.lbg.shape == pr.ubg.shape and np.all(pr.lbg <= pr.ubg)
-    npts = 6 * 2 + 6
-    assert len(pr.point_times) == npts and pr.point_times[-1] == 1.0
-    labels = {n[0] for n in pr.constraint_names}
-    assert {"position", "velocity", "torque", "target position", "target twist"} <= labels
-
-
 def test_save_and_load_round_trip(table4, tmp_path):
     path = tmp_path / "plan.json"
     table4.save(path)

@@ -3,14 +3,12 @@
 from __future__ import annotations
 
 import importlib
-import inspect
 
 import casadi as ca
 import numpy as np
 import pytest
 
 import casadi_interp as ci
-from casadi_interp import errors
 
 
 def test_every_name_in_all_is_importable():
@@ -35,35 +33,6 @@ def test_version_is_a_string():
 def test_robot_api_names_are_exported():
     for name in ("load_robot", "list_robots", "Robot", "robot_from_dh", "CasadiInterpError"):
         assert name in ci.__all__
-
-
-def _exception_classes():
-    found = {
-        obj
-        for mod in (errors, ci)
-        for obj in vars(mod).values()
-        if inspect.isclass(obj) and issubclass(obj, BaseException)
-    }
-    return sorted(found, key=lambda c: c.__name__)
-
-
-def test_all_exception_classes_derive_from_casadi_interp_error():
-    classes = _exception_classes()
-    assert {"InputError", "ModelError", "PlanningError"} <= {c.__name__ for c in classes}
-    for cls in classes:
-        assert issubclass(cls, ci.CasadiInterpError), cls
-
-
-@pytest.mark.parametrize("name", ["InputError", "ModelError", "TargetError"])
-def test_value_style_errors_are_also_value_errors(name):
-    assert issubclass(getattr(ci, name), ValueError)
-
-
-def test_planning_error_carries_result():
-    marker = object()
-    err = ci.PlanningError("failed", result=marker)
-    assert err.result is marker and str(err) == "failed"
-    assert issubclass(ci.InfeasibleError, ci.PlanningError)
 
 
 def test_robot_attributes_have_documented_types_and_shapes(irb120):

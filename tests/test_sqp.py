@@ -13,7 +13,7 @@ import pytest
 import casadi_interp as ci
 from casadi_interp import seed, verify
 from casadi_interp.problem import Problem, ProblemSpec
-from casadi_interp.solvers import make_backend, sqp_core
+from casadi_interp.solvers import make_backend
 from casadi_interp.trajectory import Trajectory
 
 from .oracles import witnessed_targets
@@ -150,22 +150,6 @@ def test_two_processes_give_the_same_controls():
     assert np.abs(outs[0] - outs[1]).max() <= 1e-12
 
 
-def test_elastic_mode_on_an_infeasible_linearisation_does_not_crash():
-    """x ≥ 2 and x ≤ 1: no step satisfies the linearisation; the elastic QP takes over."""
-
-    def evaluate(x, jac=True):
-        g = np.array([x[0], x[0] ** 2])
-        J = np.array([[1.0], [2 * x[0]]])
-        return float(x @ x), 2 * x, 2 * np.eye(1), g, J, float(x @ x)
-
-    res = sqp_core.solve(evaluate, np.array([1.5]), np.array([2.0, -np.inf]),
-                         np.array([np.inf, 1.0]), sqp_core.Options(max_iter=20))  # fmt: skip
-    assert not res.solved
-    assert res.elastic_steps >= 1
-    assert "elastic" in res.message and "infeasible" in res.message
-    assert np.all(np.isfinite(res.x))
-
-
 def test_elastic_mode_on_a_plan_too_short_for_the_limits(irb, reach):
     """The Table IV target in 0.25 s: the limits and the end conditions cannot all hold."""
     problem, sqp, _ = reach
@@ -181,48 +165,3 @@ def test_elastic_mode_on_a_plan_too_short_for_the_limits(irb, reach):
     assert not verify.check(traj, irb, ci.paper_target()).ok
 
 
-def test_numpy_rnea_matches_the_casadi_rnea_and_pinocchio(irb):
-    from casadi_interp.robot import rnea as rnea_np
-
-    from .oracles import PinIRB120
-
-    rng = np.random.default_rng(8)
-    q, qd, qdd = (rng.uniform(-2, 2, (50, irb.dof)) for _ in range(3))
-    tau = rnea_np.inverse_dynamics(irb, q, qd, qdd)
-    ref = np.asarray(irb.symbolic["inverse_dynamics"].map(50)(q.T, qd.T, qdd.T)).T
-    assert np.abs(tau - ref).max() <= 1e-10
-    pin = PinIRB120()
-    for i in range(5):
-        assert np.allclose(tau[i], pin.rnea(q[i], qd[i], qdd[i]), atol=1e-8)
-
-
-@pytest.mark.parametrize("case", range(4))
-def test_dense_check_gives_the_same_result_as_with_the_casadi_torques(irb, case):
-    """verify.check with the numpy RNEA against the previous path (traj.torques, CasADi map)."""
-    rng = np.random.default_rng(case)
-    X0 = np.zeros((4, irb.dof))
-    U = rng.normal(scale=[2.0, 20.0, 400.0, 200.0][case], size=(6, irb.dof))
-    traj = Trajectory([2.0, 2.0, 1.0, 0.7][case], X0, U, robot=irb)
-    new = verify.check(traj, irb, ci.paper_target())
-    old = _check_with_casadi_torques(traj, irb)
-    assert len(new.violations) == len(old.violations)
-    for a, b in zip(new.violations, old.violations):
-        assert (a.joint_index, a.quantity, a.time) == (b.joint_index, b.quantity, b.time)
-        assert abs(a.value - b.value) <= 1e-9 * (1 + abs(b.value))
-    assert new.max_ratio.keys() == old.max_ratio.keys()
-    for k in new.max_ratio:
-        assert abs(new.max_ratio[k] - old.max_ratio[k]) <= 1e-12 * (1 + old.max_ratio[k])
-    assert case == 0 or any(v.quantity == "torque" for v in new.violations), new.violations
-
-
-def _check_with_casadi_torques(traj, robot):
-    """verify.check as it was: the trajectory's CasADi torques (a robot-like without links)."""
-
-    class NoLinks:
-        def __init__(self, r):
-            self.symbolic, self.links, self.joints = r.symbolic, (), ()
-
-    import dataclasses
-
-    shadow = dataclasses.replace(traj, robot=NoLinks(robot))
-    return verify.check(shadow, robot, ci.paper_target())

@@ -1,0 +1,65 @@
+"""codegen.build: the compiled-library cache, its corruption checks and compiler errors."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import casadi_interp as ci
+from casadi_interp.codegen import build
+from casadi_interp.problem import Problem, ProblemSpec
+from casadi_interp.solvers.nlpsol import NlpsolBackend
+
+
+@pytest.fixture
+def small_problem(irb120):
+    """The smallest structure (Gauss–Newton SQP on eq. 12 at 2 knots): compiles in ~1 s."""
+    return Problem(irb120, ProblemSpec(2, 2, "paper", 0))
+
+
+@pytest.mark.parametrize("damage", ["library", "manifest"])
+def test_corrupt_cache_entry_is_rebuilt(small_problem, tmp_path, monkeypatch, damage):
+    """A cache entry whose files do not match their manifest is deleted and rebuilt."""
+    monkeypatch.setenv(build.CACHE_ENV, str(tmp_path))
+    first = build.compiled_library(small_problem, "sqp-gn")
+    victim = first if damage == "library" else first.parent / "manifest.json"
+    data = bytearray(victim.read_bytes())
+    data[len(data) // 2] ^= 0xFF
+    victim.write_bytes(bytes(data))
+    before = build.stats["compiles"]
+    second = build.compiled_library(small_problem, "sqp-gn")
+    assert build.stats["compiles"] == before + 1 and second != first and second.exists()
+    assert build.compiled_library(small_problem, "sqp-gn") == second  # now a hit
+    backend = NlpsolBackend(small_problem, "sqp-gn", compiled=True)
+    assert backend.library == second
+    ref = NlpsolBackend(small_problem, "sqp-gn")
+    p = small_problem.parameters(np.zeros((2, 6)), ci.paper_target(), 2.0)
+    x0 = 0.1 * np.random.default_rng(0).standard_normal(small_problem.n_x)
+    np.testing.assert_allclose(backend.solve(x0, p).x, ref.solve(x0, p).x, atol=1e-9)
+
+
+def test_missing_compiler_is_a_codegen_error(small_problem, tmp_path, monkeypatch):
+    monkeypatch.setenv(build.CACHE_ENV, str(tmp_path))
+    monkeypatch.setenv("CC", str(tmp_path / "no-such-cc"))
+    with pytest.raises(ci.CodegenError, match="no C compiler.*no-such-cc"):
+        build.compiled_library(small_problem, "sqp-gn")
+
+
+def test_failed_compile_reports_the_compiler_error(small_problem, tmp_path, monkeypatch):
+    cc = tmp_path / "badcc"
+    cc.write_text('#!/bin/sh\n[ "$1" = --version ] && { echo "badcc 1.0"; exit 0; }\n'
+                  'echo "nlp.c:1:1: error: the compiler says no" >&2\nexit 1\n')  # fmt: skip
+    cc.chmod(0o755)
+    monkeypatch.setenv(build.CACHE_ENV, str(tmp_path / "cache"))
+    monkeypatch.setenv("CC", str(cc))
+    with pytest.raises(ci.CodegenError, match="the compiler says no"):
+        build.compiled_library(small_problem, "sqp-gn")
+    assert not list((tmp_path / "cache").iterdir())  # the failed build left nothing behind
+
+
+def test_unwritable_cache_is_a_codegen_error(small_problem, tmp_path, monkeypatch):
+    (tmp_path / "file").write_text("")
+    bad = tmp_path / "file" / "cache"
+    monkeypatch.setenv(build.CACHE_ENV, str(bad))
+    with pytest.raises(ci.CodegenError, match=f"cache directory '{bad}'"):
+        build.compiled_library(small_problem, "sqp-gn")
