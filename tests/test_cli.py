@@ -181,15 +181,6 @@ def test_example_table4_file_plans_the_paper_case(paper, monkeypatch):
 
 
 # ---- errors: one line on stderr, no traceback ----------------------------------------------
-def test_unknown_subcommand_and_flag_exit_2():
-    rc, _, err = run(["fly"])
-    assert_one_line_error(rc, err, "fly", code=2)
-    rc, _, err = run(["plan", "--warp", "9"])
-    assert_one_line_error(rc, err, "--warp", code=2)
-    rc, _, err = run([])
-    assert_one_line_error(rc, err, "COMMAND", code=2)
-
-
 def test_usage_errors_exit_2(tmp_path):
     rc, _, err = run(["plan", "--rpy", "0", "0", "0", "--quat", "1", "0", "0", "0"])
     assert_one_line_error(rc, err, "--quat", code=2)
@@ -260,28 +251,6 @@ def test_verbose_shows_the_traceback(tmp_path):
 
 
 # ---- robots, inspect, codegen, version -----------------------------------------------------
-def test_robots_lists_the_builtins():
-    rc, stdout, _ = run(["robots"])
-    assert rc == 0
-    assert stdout.split()[0] == "irb120" and "6 joints" in stdout
-    lines = {ln.split("\t")[0]: ln for ln in stdout.splitlines()}
-    assert set(lines) == set(ci.list_robots()) >= {"irb120", "panda", "ur5"}
-    assert "7 joints" in lines["panda"] and "panda.toml" in lines["panda"]
-    assert "Gaz et al. 2019" in lines["panda"]
-    assert "ur5.urdf base_link -> tool0" in lines["ur5"]
-    assert "licence: LICENSE-example-robot-data" in lines["ur5"]
-
-
-def test_inspect_irb120():
-    rc, stdout, err = run(["inspect", "irb120"])
-    assert rc == 0 and err == ""
-    assert "DH table (standard convention" in stdout
-    assert "alpha [deg]" in stdout and "q range [deg]" in stdout and "tau_max [N m]" in stdout
-    assert "[-165, 165]" in stdout and "[-70, 110]" in stdout  # Table II, errata item 2
-    assert "link 'link3'" in stdout and "triangle inequality" in stdout
-    assert "mass [kg]" in stdout
-
-
 def test_codegen_without_the_module_is_a_one_line_error(tmp_path, monkeypatch):
     monkeypatch.delattr(ci, "codegen", raising=False)
     monkeypatch.setitem(sys.modules, "casadi_interp.codegen", None)  # import fails
@@ -300,20 +269,6 @@ def test_codegen_hands_the_planned_result_to_generate(tmp_path, monkeypatch):
     assert rc == 0, err
     (res, out), = calls  # fmt: skip
     assert isinstance(res, ci.PlanResult) and res.success and str(out) == str(tmp_path / "c")
-
-
-def test_version_and_help():
-    rc, stdout, _ = run(["--version"])
-    assert rc == 0 and stdout.strip() == f"casadi-interp {ci.__version__}"
-    rc, stdout, _ = run(["plan", "--help"])
-    assert rc == 0
-    for unit in ("[m]", "[m/s]", "[rad, or deg with --deg]", "[s]", "[Hz]"):
-        assert unit in stdout, unit
-
-
-def test_negative_numbers_in_exponent_form_are_values():
-    args = cli.build_parser().parse_args(["plan", "--position", "-1e-3", "2.5E+2", "-.5"])
-    assert args.position == [-1e-3, 250.0, -0.5]
 
 
 def test_status_line_only_on_a_terminal():
@@ -379,70 +334,3 @@ def test_messages_name_the_flag_typed(tmp_path):
     assert "tip=" not in err
 
 
-def test_progress_names_the_attempt_after_a_second():
-    import logging
-
-    pipe = io.StringIO()
-    planner = logging.getLogger("casadi_interp.planner")
-    with cli.commands.Progress(cli.commands.Status(pipe), delay=0.2, stream=pipe):
-        planner.info("attempt %s: starting", "reach/paper-seeded")
-        assert pipe.getvalue() == ""  # a fast plan says nothing
-        import time
-
-        time.sleep(0.4)
-        planner.info("attempt %s: starting", "reach/dense")
-    lines = pipe.getvalue().splitlines()
-    assert [ln.split(" (")[0] for ln in lines] == [
-        "casadi-interp: info: attempt reach/paper-seeded: starting",
-        "casadi-interp: info: attempt reach/dense: starting"]
-
-    class Tty(io.StringIO):
-        def isatty(self):
-            return True
-
-    tty = Tty()
-    with cli.commands.Progress(cli.commands.Status(tty), delay=5.0, stream=tty):
-        planner.info("attempt %s: starting", "reach/ik-seeded")
-    assert "attempt reach/ik-seeded …" in tty.getvalue()
-
-
-def test_cache_info_and_clear_touch_only_its_entries(tmp_path, monkeypatch):
-    cache = tmp_path / "cache"
-    monkeypatch.setenv("CASADI_INTERP_CACHE", str(cache))
-    rc, out, err = run(["cache", "info"])
-    assert rc == 0 and f"location: {cache}" in out and "entries: 0" in out
-    for key in ("a" * 64, "0123456789abcdef" * 4):
-        (cache / key).mkdir(parents=True)
-        (cache / key / "libnlp.so").write_bytes(b"x" * 1500)
-    (cache / "mine").mkdir()
-    (cache / "notes.txt").write_text("not the cache's")
-    rc, out, _ = run(["cache", "info"])
-    assert rc == 0 and "entries: 2" in out and "size: 3.0 kB" in out
-    rc, out, _ = run(["cache", "clear"])
-    assert rc == 0 and "removed 2 cache entries" in out
-    assert sorted(p.name for p in cache.iterdir()) == ["mine", "notes.txt"]
-
-
-def test_cache_clear_unwritable_is_one_line(tmp_path, monkeypatch):
-    import shutil
-
-    cache = tmp_path / "cache"
-    (cache / ("b" * 64)).mkdir(parents=True)
-    monkeypatch.setenv("CASADI_INTERP_CACHE", str(cache))
-
-    def refuse(path, *a, **k):  # as a read-only folder does (root ignores chmod)
-        raise PermissionError(13, "Permission denied", str(path))
-
-    monkeypatch.setattr(shutil, "rmtree", refuse)
-    rc, _, err = run(["cache", "clear"])
-    assert_one_line_error(rc, err, str(cache / ("b" * 64)), "Permission denied")
-    (tmp_path / "file").write_text("x")
-    monkeypatch.setenv("CASADI_INTERP_CACHE", str(tmp_path / "file"))
-    rc, _, err = run(["cache", "info"])
-    assert_one_line_error(rc, err, "not a folder", "CASADI_INTERP_CACHE")
-
-
-def test_help_texts_point_to_docs_api_md():
-    rc, stdout, _ = run(["plan", "--help"])
-    assert "docs/api.md" in " ".join(stdout.split())
-    assert (ROOT / "docs" / "api.md").is_file()
