@@ -1,5 +1,6 @@
 """The package's architecture: no import cycles between its modules, a wheel that carries every
-subpackage and data file and imports on its own, and a light top-level import."""
+subpackage and data file and imports on its own, a light top-level import, and one test file
+per module."""
 
 from __future__ import annotations
 
@@ -321,3 +322,43 @@ def test_top_level_import_is_light_and_all_names_resolve():
     )
     assert proc.returncode == 0, proc.stderr[-3000:]
     assert proc.stdout.strip().endswith("ok")
+
+
+# --- one test file per module -----------------------------------------------------------------
+
+# Test files named after a module's last part only, older than the flat naming rule.
+SHORT_NAMES = {
+    "robot/builtins": "test_builtins.py",
+    "robot/model": "test_model.py",
+    "robot/urdf": "test_urdf.py",
+    "codegen/cplan": "test_cplan.py",
+    "symbolic/dynamics": "test_dynamics.py",
+    "symbolic/kinematics": "test_kinematics.py",
+    "solvers/sqp": "test_sqp.py",
+}
+# Modules without a file of their own, and why.
+NO_TEST_FILE = {
+    "cli/__main__": "two lines calling cli.main (test_cli.test_as_a_subprocess runs it)",
+}
+
+
+def module_test_files() -> dict[str, str]:
+    """Every package module (``__init__`` excluded) → its test file: ``test_<path with _>.py``,
+    e.g. collision/distance → test_collision_distance.py, unless listed in SHORT_NAMES."""
+    out = {}
+    for path in sorted(PACKAGE.rglob("*.py")):
+        if path.stem == "__init__":
+            continue
+        key = path.relative_to(PACKAGE).with_suffix("").as_posix()
+        out[key] = SHORT_NAMES.get(key, "test_" + key.replace("/", "_").lstrip("_") + ".py")
+    return out
+
+
+def test_every_module_has_its_test_file():
+    tests = Path(__file__).resolve().parent
+    mapping = module_test_files()
+    assert "collision/distance" in mapping and "_util" in mapping  # the map sees the tree
+    missing = {m: f for m, f in mapping.items() if m not in NO_TEST_FILE and not (tests / f).is_file()}
+    assert not missing, f"modules without their test file (module: expected file): {missing}"
+    stale = (set(SHORT_NAMES) | set(NO_TEST_FILE)) - set(mapping)
+    assert not stale, f"exceptions naming modules that no longer exist: {sorted(stale)}"

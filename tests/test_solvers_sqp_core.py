@@ -21,3 +21,28 @@ def test_elastic_mode_on_an_infeasible_linearisation_does_not_crash():
     assert res.elastic_steps >= 1
     assert "elastic" in res.message and "infeasible" in res.message
     assert np.all(np.isfinite(res.x))
+
+
+def test_equality_constrained_convex_qp_is_solved_to_its_closed_form():
+    """min ½xᵀHx + cᵀx s.t. A x = b: the KKT system gives x*; one SQP step is exact."""
+    rng = np.random.default_rng(0)
+    n, m = 4, 2
+    L = rng.normal(size=(n, n))
+    H = L @ L.T + n * np.eye(n)
+    c, A, b = rng.normal(size=n), rng.normal(size=(m, n)), rng.normal(size=m)
+    kkt = np.block([[H, A.T], [A, np.zeros((m, m))]])
+    x_star = np.linalg.solve(kkt, np.r_[-c, b])[:n]
+
+    def evaluate(x, jac=True, **_):
+        f = 0.5 * x @ H @ x + c @ x
+        return float(f), H @ x + c, H, A @ x, A, float(f)
+
+    res = sqp_core.solve(evaluate, np.zeros(n), b, b, sqp_core.Options(max_iter=20))
+    assert res.solved, res.message
+    np.testing.assert_allclose(res.x, x_star, atol=1e-8)
+    assert res.iterations <= 3
+
+
+def test_violation_is_the_distance_outside_the_bounds():
+    g = np.array([-1.0, 0.5, 3.0])
+    np.testing.assert_array_equal(sqp_core.violation(g, np.zeros(3), np.ones(3)), [1.0, 0.0, 2.0])
