@@ -358,7 +358,8 @@ def test_every_module_has_its_test_file():
     tests = Path(__file__).resolve().parent
     mapping = module_test_files()
     assert "collision/distance" in mapping and "_util" in mapping  # the map sees the tree
-    missing = {m: f for m, f in mapping.items() if m not in NO_TEST_FILE and not (tests / f).is_file()}
+    missing = {m: f for m, f in mapping.items()
+               if m not in NO_TEST_FILE and not (tests / f).is_file()}  # fmt: skip
     assert not missing, f"modules without their test file (module: expected file): {missing}"
     stale = (set(SHORT_NAMES) | set(NO_TEST_FILE)) - set(mapping)
     assert not stale, f"exceptions naming modules that no longer exist: {sorted(stale)}"

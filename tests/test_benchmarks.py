@@ -13,7 +13,7 @@ import pytest
 
 import casadi_interp as ci
 
-from .oracles import UR5, PinIRB120
+from .oracles import UR5, PinIRB120, pin_urdf_rnea, quintic_bpoly
 
 BENCH = Path(__file__).resolve().parents[1] / "benchmarks"
 sys.path.insert(0, str(BENCH))
@@ -96,30 +96,14 @@ def test_unknown_names_give_one_line_and_exit_2(tmp_path, flag, name):
     assert not any(tmp_path.iterdir())
 
 
-def _quintic(q0, q1, v1, T, t):
-    """The quintic from rest at q0 to (q1, v1, q̈ = 0) at T by SciPy's Bernstein construction
-    (independent of random_targets' monomial coefficients): q, q̇, q̈ at times t."""
-    from scipy.interpolate import BPoly
-
-    zero = np.zeros_like(q0)
-    poly = BPoly.from_derivatives([0.0, T], [np.stack([q0, zero, zero]), np.stack([q1, v1, zero])])
-    return poly(t), poly.derivative(1)(t), poly.derivative(2)(t)
-
-
-def _pin_ur5():
-    pin = pytest.importorskip("pinocchio")
-    model = pin.buildModelFromUrdf(str(UR5))
-    data = model.createData()
-    return lambda q, qd, qdd: pin.rnea(model, data, q, qd, qdd).copy()
-
-
 @pytest.mark.parametrize("robot_name", ["irb120", "ur5"])
 def test_witnessed_targets_pass_an_independent_dense_check(robot_name):
     """Every witness (SciPy's quintic, Pinocchio torques, 1 kHz) stays within every limit,
     FK(q*) and J(q*) q̇* give the target, q* and q̇* lie in the sampled boxes."""
     if robot_name == "ur5":
         robot = ci.load_robot(UR5, base="base_link", tip="tool0")
-        rnea = _pin_ur5()
+        pytest.importorskip("pinocchio")
+        rnea = pin_urdf_rnea(UR5)
     else:
         pytest.importorskip("pinocchio")
         robot, pin = ci.load_robot("irb120"), PinIRB120()
@@ -131,7 +115,7 @@ def test_witnessed_targets_pass_an_independent_dense_check(robot_name):
     mid, half = 0.5 * (robot.q_min + robot.q_max), 0.5 * (robot.q_max - robot.q_min)
     for target, qs, vs in out:
         assert np.all(np.abs(qs - mid) <= frac * half) and np.all(np.abs(vs) <= vfrac * robot.v_max)
-        q, qd, qdd = _quintic(np.zeros(robot.dof), qs, vs, T, t)
+        q, qd, qdd = quintic_bpoly(np.zeros(robot.dof), qs, vs, T, t)
         assert np.all(q >= robot.q_min) and np.all(q <= robot.q_max)
         assert np.all(np.abs(qd) <= robot.v_max)
         tau = np.array([rnea(a, b, c) for a, b, c in zip(q, qd, qdd)])

@@ -13,7 +13,7 @@ from casadi_interp.errors import InputError, ModelError
 from casadi_interp.robot.dh import robot_from_toml_dict
 
 from .oracles import DATA as TEST_DATA
-from .oracles import UR5, rx, tr
+from .oracles import UR5, pin_dh, tr
 
 pin = pytest.importorskip("pinocchio", reason="Pinocchio (pip package 'pin') is the test oracle")
 
@@ -78,24 +78,6 @@ def test_ur5_builtin_equals_the_test_file_and_keeps_base_tip():
 # ---- panda: Pinocchio built by hand from the modified-DH rows -------------------------------
 
 
-def _pin_modified_dh(rows: list[dict], flange_d: float):
-    """Craig's convention: joint i sits at Rx(α_i) Tx(a_i) Tz(d_i) in frame {i-1} (Rz(q) and
-    Tz(d) commute), turns about its z; link i's com and inertia are given in frame {i}."""
-    model = pin.Model()
-    parent = 0
-    for i, r in enumerate(rows):
-        placement = pin.SE3(rx(r["alpha"]) @ tr(x=r["a"]) @ tr(z=r["d"]))
-        jid = model.addJoint(parent, pin.JointModelRZ(), placement, f"j{i + 1}")
-        inertia = pin.Inertia(r["mass"], np.array(r["com"]), np.array(r["inertia"]))
-        model.appendBodyToJoint(jid, inertia, pin.SE3.Identity())
-        parent = jid
-    flange = model.addFrame(
-        pin.Frame("flange", parent, 0, pin.SE3(tr(z=flange_d)), pin.FrameType.OP_FRAME)
-    )
-    model.gravity.linear = np.array([0.0, 0.0, -9.81])
-    return model, flange
-
-
 def test_panda_matches_pinocchio_built_from_dh_rows():
     with resources.as_file(DATA / "panda.toml") as path:
         data, _ = read_toml(path, "panda", ModelError)
@@ -108,7 +90,7 @@ def test_panda_matches_pinocchio_built_from_dh_rows():
     np.testing.assert_allclose(d, [0.333, 0, 0.316, 0, 0.384, 0, 0])
     np.testing.assert_allclose(np.array(alpha) / (np.pi / 2), [0, -1, 1, 1, -1, 1, 1])
     assert np.asarray(data["tool"])[2, 3] == 0.107
-    model, flange = _pin_modified_dh(data["joints"], 0.107)
+    model, flange = pin_dh(data["joints"], "modified", np.eye(4), tr(z=0.107), [0, 0, -9.81])
     robot = ci.load_robot("panda")
     err = _max_errors(robot, model, flange, n=25, seed=5)
     assert max(err.values()) < TOL, err

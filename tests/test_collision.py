@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import pytest
 
 import casadi_interp as ci
@@ -13,8 +11,6 @@ from casadi_interp.collision import (
     link_frames_np,
     min_clearance,
 )
-
-UR5 = Path(__file__).resolve().parent / "data" / "ur5.urdf"
 
 
 def test_public_names_import():

@@ -20,8 +20,9 @@ from casadi_interp.problem_file import load_problem
 from casadi_interp.robot.dh import robot_from_toml_dict
 from casadi_interp.robot.urdf import load_urdf
 
+from .oracles import UR5
+
 ROOT = Path(__file__).resolve().parents[1]
-UR5 = ROOT / "tests" / "data" / "ur5.urdf"
 EXAMPLES = ROOT / "examples"
 
 # three revolute joints; primitives with origins on every moving link, a mesh beside a box on

@@ -10,7 +10,7 @@ import pytest
 
 import casadi_interp as ci
 
-from .oracles import rx, rz, tr
+from .oracles import pin_dh
 
 ROBOTS = ["irb120", "rand4-std", "rand4-mod-prismatic", "rand5-std-base-tool"]
 
@@ -193,28 +193,6 @@ def test_single_pendulum_closed_form():
 # ---- Pinocchio on random DH robots ------------------------------------------------------------
 
 
-def pinocchio_model(pin, rows, convention, base, tool, gravity):
-    """A Pinocchio model of the DH table: joint i's frame before its motion is the previous
-    DH 'post' transform times Rz(offset)·Tz(d) (standard) or the whole Craig row (modified);
-    each link's inertia is placed at its DH frame {i} and transformed by Pinocchio itself."""
-    model = pin.Model()
-    parent, post_prev = 0, base
-    for i, r in enumerate(rows):
-        if convention == "standard":
-            pre, post = rz(r["offset"]) @ tr(z=r["d"]), tr(x=r["a"]) @ rx(r["alpha"])
-        else:
-            pre = rx(r["alpha"]) @ tr(x=r["a"]) @ rz(r["offset"]) @ tr(z=r["d"])
-            post = np.eye(4)
-        jm = pin.JointModelPZ() if r["kind"] == "prismatic" else pin.JointModelRZ()
-        jid = model.addJoint(parent, jm, pin.SE3(post_prev @ pre), f"j{i + 1}")
-        inertia = pin.Inertia(r["mass"], np.array(r["com"]), np.array(r["inertia"]))
-        model.appendBodyToJoint(jid, inertia, pin.SE3(post))
-        parent, post_prev = jid, post
-    fid = model.addFrame(pin.Frame("flange", parent, pin.SE3(post_prev @ tool), pin.OP_FRAME))
-    model.gravity = pin.Motion(np.r_[gravity, 0.0, 0.0, 0.0])
-    return model, fid
-
-
 @pytest.mark.parametrize(
     "seed, convention, prismatic",
     [(51, "standard", ()), (52, "modified", ()), (53, "standard", (0, 2)), (54, "modified", (3,))],
@@ -225,7 +203,7 @@ def test_random_robot_matches_pinocchio(make_dh_rows, make_transform, seed, conv
     base, tool = make_transform(seed), make_transform(seed + 1)
     gravity = np.random.default_rng(seed).normal(size=3) * 5
     robot = ci.robot_from_dh("r", rows, convention, gravity=gravity, base=base, tool=tool)
-    model, fid = pinocchio_model(pin, rows, convention, base, tool, gravity)
+    model, fid = pin_dh(rows, convention, base, tool, gravity)
     data = model.createData()
     for q, qd, qdd in states(robot, seed):
         pin.framesForwardKinematics(model, data, q)

@@ -10,24 +10,9 @@ import pytest
 
 import casadi_interp as ci
 
-from .oracles import rx, rz, tr
+from .oracles import numpy_dh_fk, rx, tr
 
 # ---- independent plain-numpy DH -------------------------------------------------------------
-
-
-def numpy_dh_fk(rows, q, convention="standard", base=None, tool=None) -> np.ndarray:
-    """T = base · A_1(q_1) ⋯ A_n(q_n) · tool, each A_i written out from its definition."""
-    T = np.eye(4) if base is None else np.asarray(base, float)
-    for r, qi in zip(rows, q):
-        prismatic = r.get("kind", "revolute") == "prismatic"
-        theta = r.get("offset", 0.0) + (0.0 if prismatic else qi)
-        d = r["d"] + (qi if prismatic else 0.0)
-        if convention == "standard":
-            A = rz(theta) @ tr(z=d) @ tr(x=r["a"]) @ rx(r["alpha"])
-        else:
-            A = rx(r["alpha"]) @ tr(x=r["a"]) @ rz(theta) @ tr(z=d)
-        T = T @ A
-    return T @ (np.eye(4) if tool is None else np.asarray(tool, float))
 
 
 def vee(W: np.ndarray) -> np.ndarray:

@@ -9,49 +9,13 @@ import casadi_interp as ci
 from casadi_interp.result import robot_from_dict, robot_to_dict
 from casadi_interp.robot.urdf import load_urdf
 
-from .oracles import UR5
+from .oracles import UR5, pin_q, pin_v, pin_with_payload
 
 pin = pytest.importorskip("pinocchio")
 
 
 def _ur5():
     return load_urdf(UR5, base="base_link", tip="tool0")
-
-
-def _pin_ur5_with_payload(robot, mass, com, inertia):
-    """Pinocchio's UR5 with the payload appended to the last joint at the tool0 frame."""
-    full = pin.buildModelFromUrdf(str(UR5))
-    keep = set(robot.joint_names)
-    lock = [i for i in range(1, full.njoints) if full.names[i] not in keep]
-    model = pin.buildReducedModel(full, lock, pin.neutral(full)) if lock else full
-    frame = model.frames[model.getFrameId("tool0")]
-    jid = model.getJointId(robot.joint_names[-1])
-    assert frame.parentJoint == jid
-    model.appendBodyToJoint(jid, pin.Inertia(mass, np.asarray(com), np.asarray(inertia)),
-                            frame.placement)  # fmt: skip
-    data = model.createData()
-    fb = model.getFrameId("base_link")
-    pin.framesForwardKinematics(model, data, pin.neutral(model))
-    model.gravity.linear = data.oMf[fb].rotation @ robot.gravity
-    return model, data
-
-
-def _pin_q(model, robot, q):
-    qp = pin.neutral(model)
-    for i, name in enumerate(robot.joint_names):
-        jm = model.joints[model.getJointId(name)]
-        if jm.nq == 2:
-            qp[jm.idx_q : jm.idx_q + 2] = np.cos(q[i]), np.sin(q[i])
-        else:
-            qp[jm.idx_q] = q[i]
-    return qp
-
-
-def _pin_v(model, robot, v):
-    out = np.zeros(model.nv)
-    for i, name in enumerate(robot.joint_names):
-        out[model.joints[model.getJointId(name)].idx_v] = v[i]
-    return out
 
 
 @pytest.mark.parametrize("point_mass", [False, True])
@@ -63,7 +27,7 @@ def test_payload_torques_match_pinocchio(point_mass):
     A = rng.normal(size=(3, 3))
     inertia = None if point_mass else 0.01 * (A @ A.T + np.eye(3))
     loaded = robot.with_payload(mass, com, inertia)
-    model, data = _pin_ur5_with_payload(
+    model, data = pin_with_payload(UR5,
         robot, mass, com, np.zeros((3, 3)) if point_mass else inertia
     )
     worst = 0.0
@@ -71,8 +35,8 @@ def test_payload_torques_match_pinocchio(point_mass):
         q = rng.uniform(-np.pi, np.pi, robot.dof)
         qd = rng.uniform(-2, 2, robot.dof)
         qdd = rng.uniform(-5, 5, robot.dof)
-        ref = pin.rnea(model, data, _pin_q(model, robot, q), _pin_v(model, robot, qd),
-                       _pin_v(model, robot, qdd))  # fmt: skip
+        ref = pin.rnea(model, data, pin_q(model, robot, q), pin_v(model, robot, qd),
+                       pin_v(model, robot, qdd))  # fmt: skip
         worst = max(worst, np.abs(loaded.inverse_dynamics(q, qd, qdd) - ref).max())
     assert worst < 1e-9
     # and the payload changes them: the test is not vacuous

@@ -15,9 +15,10 @@ from casadi_interp.errors import ModelError
 from casadi_interp.robot import load_robot
 from casadi_interp.robot.urdf import load_urdf
 
+from .oracles import UR5, pin_q, pin_reduced, pin_v
+
 pin = pytest.importorskip("pinocchio", reason="Pinocchio (pip package 'pin') is the test oracle")
 
-UR5 = Path(__file__).resolve().parent / "data" / "ur5.urdf"
 TOL = 1e-9
 
 # A tree with everything the loader folds away: a mount link in front of the first moving joint,
@@ -191,39 +192,9 @@ def _two_link(joint2: str = "", limit1: str = 'lower="-1" upper="1" velocity="1"
 # ---------------------------------------------------------------------------------------------
 
 
-def _pin_q(model, robot, q: np.ndarray) -> np.ndarray:
-    """Our angles/positions → Pinocchio's configuration (cos/sin for continuous joints)."""
-    qp = pin.neutral(model)
-    for i, name in enumerate(robot.joint_names):
-        jm = model.joints[model.getJointId(name)]
-        if jm.nq == 2 and jm.nv == 1:
-            qp[jm.idx_q : jm.idx_q + 2] = np.cos(q[i]), np.sin(q[i])
-        else:
-            qp[jm.idx_q] = q[i]
-    return qp
-
-
-def _pin_v(model, robot, v: np.ndarray) -> np.ndarray:
-    out = np.zeros(model.nv)
-    for i, name in enumerate(robot.joint_names):
-        out[model.joints[model.getJointId(name)].idx_v] = v[i]
-    return out
-
-
-def _pin_reduced(path: Path, robot):
-    """Pinocchio's model of ``path`` with every joint off the robot's chain locked at zero."""
-    full = pin.buildModelFromUrdf(str(path))
-    keep = set(robot.joint_names)
-    lock = [i for i in range(1, full.njoints) if full.names[i] not in keep]
-    model = pin.buildReducedModel(full, lock, pin.neutral(full)) if lock else full
-    assert model.nv == robot.dof
-    assert [model.names[i] for i in range(1, model.njoints)] == list(robot.joint_names)
-    return model
-
-
 def _compare(path: Path, robot, base: str, tip: str, n: int = 20, seed: int = 0) -> dict:
     """Max |ours − Pinocchio| of FK, Jacobian and RNEA over ``n`` seeded random states."""
-    model = _pin_reduced(path, robot)
+    model = pin_reduced(path, robot)
     data = model.createData()
     fb, ft = model.getFrameId(base), model.getFrameId(tip)
     # the base link is fixed in Pinocchio's world: our gravity is [0, 0, -9.81] in base axes
@@ -238,14 +209,14 @@ def _compare(path: Path, robot, base: str, tip: str, n: int = 20, seed: int = 0)
         q = rng.uniform(lo, hi)
         qd = rng.uniform(-2.0, 2.0, robot.dof)
         qdd = rng.uniform(-5.0, 5.0, robot.dof)
-        qp = _pin_q(model, robot, q)
+        qp = pin_q(model, robot, q)
         pin.framesForwardKinematics(model, data, qp)
         T_ref = (data.oMf[fb].inverse() * data.oMf[ft]).homogeneous
         err["fk"] = max(err["fk"], np.abs(robot.fk(q) - T_ref).max())
         J = pin.computeFrameJacobian(model, data, qp, ft, pin.LOCAL_WORLD_ALIGNED)
         J_ref = np.vstack([R_wb.T @ J[:3], R_wb.T @ J[3:]])
         err["jacobian"] = max(err["jacobian"], np.abs(robot.jacobian(q) - J_ref).max())
-        tau_ref = pin.rnea(model, data, qp, _pin_v(model, robot, qd), _pin_v(model, robot, qdd))
+        tau_ref = pin.rnea(model, data, qp, pin_v(model, robot, qd), pin_v(model, robot, qdd))
         tau = robot.inverse_dynamics(q, qd, qdd)
         err["rnea"] = max(err["rnea"], np.abs(tau - tau_ref).max())
     return err
