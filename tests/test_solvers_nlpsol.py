@@ -1,0 +1,46 @@
+"""solvers.nlpsol: Ipopt through casadi.nlpsol on a tiny convex NLP with a closed-form answer,
+and the per-iteration history it records."""
+
+from __future__ import annotations
+
+import types
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from casadi_interp.solvers.nlpsol import NlpsolBackend
+
+# min (x0 − p)² + (x1 − 1)² + x2²  s.t.  x0 + x1 + x2 = 1,  x0 ≤ 1.2; at p = 3 the bound is
+# active (the unbounded optimum has x0 = 2) and the KKT conditions give x* = (1.2, 0.4, −0.6).
+X_STAR = np.array([1.2, 0.4, -0.6])
+
+
+def tiny_problem():
+    x, p = ca.SX.sym("x", 3), ca.SX.sym("p")
+    f = (x[0] - p) ** 2 + (x[1] - 1) ** 2 + x[2] ** 2
+    g = ca.vertcat(x[0] + x[1] + x[2], x[0])
+    return types.SimpleNamespace(
+        nlp={"x": x, "p": p, "f": f, "g": g},
+        lbg=np.array([1.0, -np.inf]), ubg=np.array([1.0, 1.2]),
+        loss_fn=ca.Function("loss", [x, p], [f]), n_x=3, n_p=1,
+    )
+
+
+@pytest.mark.parametrize("name", ["ipopt", "ipopt-lbfgs"])
+def test_ipopt_solves_the_tiny_nlp_to_its_closed_form(name):
+    backend = NlpsolBackend(tiny_problem(), name)
+    rep = backend.solve(np.zeros(3), np.array([3.0]))
+    assert rep.solved and rep.iterations > 0
+    np.testing.assert_allclose(rep.x, X_STAR, atol=1e-7)
+    assert rep.loss_history == ()  # no history asked for
+    assert backend.build_time >= 0.0
+
+
+def test_history_records_loss_objective_and_violation_per_iteration():
+    rep = NlpsolBackend(tiny_problem(), "ipopt", history=True).solve(np.zeros(3), np.array([3.0]))
+    n = len(rep.loss_history)
+    assert n >= rep.iterations and n == len(rep.objective_history) == len(rep.violation_history)
+    assert rep.loss_history[0] == pytest.approx(9.0 + 1.0, rel=1e-6)  # f at the start x = 0
+    assert rep.loss_history[-1] == pytest.approx(1.8**2 + 0.6**2 + 0.36, abs=1e-6)
+    assert rep.violation_history[0] == pytest.approx(1.0) and rep.violation_history[-1] < 1e-8
