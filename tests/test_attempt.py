@@ -4,6 +4,7 @@ compared modulo 2π, report replacement."""
 from __future__ import annotations
 
 import dataclasses
+import types
 
 import numpy as np
 import pytest
@@ -16,19 +17,33 @@ from casadi_interp.solvers.base import SolveReport
 
 @pytest.fixture(scope="module")
 def built():
-    return attempt.build(ci.load_robot("irb120"), ProblemSpec(2, 2, "paper", 0), "ipopt")
+    """A build with a counting stand-in for the back-end (no solver is loaded here, so this
+    file leaves no solver state behind for later tests), into a cache of this module's own."""
+    mp = pytest.MonkeyPatch()
+    mp.setattr(attempt, "_BUILT", {})
+    made = []
+
+    def make_backend(problem, solver, **options):
+        made.append(solver)
+        return types.SimpleNamespace(name=solver, problem=problem, options=options)
+
+    mp.setattr(attempt, "make_backend", make_backend)
+    yield attempt.build(ci.load_robot("irb120"), ProblemSpec(2, 2, "paper", 0), "ipopt"), made
+    mp.undo()
 
 
 def test_build_is_cached_per_structure(built):
+    first, made = built
     again = attempt.build(ci.load_robot("irb120"), ProblemSpec(2, 2, "paper", 0), "ipopt")
-    assert again.problem is built.problem and again.backend is built.backend
-    assert again.build_time == 0.0
+    assert again.problem is first.problem and again.backend is first.backend
+    assert again.build_time == 0.0 and first.build_time > 0.0 and made == ["ipopt"]
     other = attempt.build(ci.load_robot("irb120"), ProblemSpec(2, 2, "paper", 0), "slsqp")
-    assert other.problem is not built.problem and other.backend.name == "slsqp"
+    assert other.problem is not first.problem and other.backend.name == "slsqp"
+    assert made == ["ipopt", "slsqp"]
 
 
 def test_wrapped_loss_compares_the_euler_rows_modulo_2pi(built):
-    problem = built.problem
+    problem = built[0].problem
     rng = np.random.default_rng(3)
     p = problem.parameters(np.zeros((2, 6)), ci.paper_target(), 2.0)
     for _ in range(5):
@@ -36,7 +51,7 @@ def test_wrapped_loss_compares_the_euler_rows_modulo_2pi(built):
         r = np.asarray(problem.residual_fn(x, p)).ravel()
         r[3:6] = np.angle(np.exp(1j * r[3:6]))  # the nearest equivalent angle, independently
         assert attempt.wrapped_loss(problem, x, p) == pytest.approx(float(r @ r), rel=1e-12)
-        assert attempt.loss_of(built, x, p) == attempt.wrapped_loss(problem, x, p)
+        assert attempt.loss_of(built[0], x, p) == attempt.wrapped_loss(problem, x, p)
 
 
 def test_rng_streams_are_seeded_per_index():
