@@ -6,9 +6,7 @@ import casadi as ca
 import numpy as np
 
 import casadi_interp as ci
-from casadi_interp.collision import (
-    link_frames_np,
-)
+from casadi_interp.collision import link_frames_np
 from casadi_interp.symbolic.kinematics import link_frames
 
 from .oracles import UR5
