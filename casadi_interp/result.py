@@ -149,6 +149,9 @@ class PlanResult:
             "largest |value|/limit on the dense grid: "
             + ", ".join(f"{k} {v:.3f}" for k, v in self.max_ratio.items()),
         ]
+        search = next((a for a in self.attempts if a.name == "minimum-time search"), None)
+        if search is not None and search.success:
+            lines.append(f"minimum time: {search.status}")
         for v in self.violations:
             lines.append(f"VIOLATION: {v}")
         floor = self.clearance.get("floor")

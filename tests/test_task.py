@@ -128,6 +128,7 @@ def test_minimum_time_is_feasible_and_tight(irb):
     for intervals in (k, 6):
         short = ci.plan(irb, target, 0.98 * T, intervals=intervals, raise_on_failure=False)
         assert not short.success
+    assert f"minimum time: T* = {T:.6g} s" in res.summary()
 
 
 def test_minimum_time_that_finds_nothing_is_a_planning_failure(irb):
