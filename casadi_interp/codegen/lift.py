@@ -14,7 +14,7 @@ The per-point Jacobians and Hessians are small SX functions run in a loop (map);
 call-free rest is unrolled. For the IRB-120 the C is 0.4–2.2 MB and compiles in 2–12 s (-O1),
 where CasADi's own expanded derivatives of the same NLPs are 7–64 MB of straight-line C
 (reach, 3 points per interval: 24 MB, 90 s at -O0). The values are the same mathematics in
-another order of operations: equal to CasADi's to ~1e-15 relative (tests/test_codegen.py).
+another order of operations: equal to CasADi's to ~1e-15 relative (tests/test_codegen_lift.py).
 """
 
 from __future__ import annotations
