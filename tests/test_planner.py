@@ -349,3 +349,18 @@ def test_effort_best_keeps_the_lowest_objective_that_passes(irb):
     assert float(jerk(best.controls.ravel(), p)) <= float(jerk(fast.controls.ravel(), p)) + 1e-9
     with pytest.raises(ci.InputError, match="effort"):
         ci.plan(irb, ci.paper_target(), 2.0, effort="hard")
+
+
+def test_a_start_at_a_joint_limit_plans():
+    """A prismatic lift resting at its lower limit (q = 0 = q_min): the margin that tightens the
+    limits at the constraint points never forbids the start's own value, so the early points
+    (24 intervals: the first at 12 ms) are feasible; checked on the dense grid by the plan."""
+    robot = ci.load_robot(str(Path(__file__).parent / "data" / "gantry3.urdf"))
+    assert robot.q_min[0] == 0.0 and robot.home[0] == 0.0
+    target = ci.JointTarget(q=[0.3, 0.8, -1.0])
+    fixed = ci.plan(robot, target, 1.2, intervals=24, raise_on_failure=False)
+    assert fixed.success, fixed.message
+    assert fixed.trajectory.position(np.linspace(0, 1.2, 1201))[:, 0].min() >= -1e-12
+    fast = ci.plan(robot, target, "min", max_duration=3.0)
+    # the lift's 0.3 m at 0.5 m/s takes 0.6 s at least; the elbow's 1 rad at 2 rad/s 0.5 s
+    assert 0.6 < fast.problem["duration"] < 0.8

@@ -24,8 +24,8 @@ class Block:
 def linear_rows(limits, spec, times, end: str, X0, Cx, Cu, CxT, CuT):
     """Limit rows that are linear in U: (G, c, lo, hi, labels) with value G·vec(U) + c, from
     the point maps (Cx, Cu) (eq. 9) at the constraint points' ``times`` (fractions of T), the
-    limits tightened by ``spec.margin``; with end "smooth" also q^(r)(T) = 0 for r = 2 … n−1
-    from the maps at T (CxT, CuT)."""
+    limits tightened by ``spec.margin`` but never past the start state X0's own value; with end
+    "smooth" also q^(r)(T) = 0 for r = 2 … n−1 from the maps at T (CxT, CuT)."""
     lim, mg, n, P = limits, spec.margin, spec.order, len(times)
     m = lim.q_max.size
     half = 0.5 * (lim.q_max - lim.q_min)
@@ -45,6 +45,11 @@ def linear_rows(limits, spec, times, end: str, X0, Cx, Cu, CxT, CuT):
         full = np.kron(Cu[r], np.eye(m)) / np.tile(s, P)[:, None]  # rows p·m + j
         off = ((Cx[r] @ X0) / s).ravel()
         rows = np.array([p * m + j for p in range(P) for j in joints], dtype=int)
+        if r < n:  # a start at (or within the margin of) a limit stays plannable: its own
+            # value is allowed (it is within the limit, checked at the boundary)
+            with np.errstate(invalid="ignore"):
+                x0 = np.where(np.isfinite(s), X0[r] / s, 0.0)
+            lo_r, hi_r = np.minimum(lo_r, x0), np.maximum(hi_r, x0)
         G.append(full[rows])
         c.append(off[rows])
         lo.append(np.tile(lo_r[joints], P))
