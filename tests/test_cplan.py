@@ -78,6 +78,17 @@ def test_random_targets_agree_with_python(cplanner, pyplanner, irb120):
     assert codes.count(0) >= N_RANDOM // 2, codes
 
 
+def test_a_start_at_joint_limits_agrees_with_python(cplanner, pyplanner, irb120):
+    """Joints 1 and 3 resting at a limit: on the first interval the margin never tightens a
+    bound past the start's own value (the points there would be infeasible otherwise), in C
+    as in Python (same controls)."""
+    start = np.zeros((4, 6))
+    start[0, 0], start[0, 2] = irb120.q_min[0], irb120.q_max[2]
+    q = start[0] + np.array([1.0, 0.3, -0.8, 0.2, 0.0, 0.4])
+    code, _ = _agree(cplanner, pyplanner, ci.Target.from_pose(irb120.fk(q)), start)
+    assert code == 0
+
+
 def test_generated_files_and_refusals(gen, irb120):
     """generate(planner=True) writes the planner files; a partial target is refused."""
     for name in ("casadi_interp_plan.h", "casadi_interp_plan.c", "casadi_interp_traj.c"):

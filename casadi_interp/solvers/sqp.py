@@ -26,7 +26,7 @@ from ..problem import _gauss_legendre
 from ..robot.rnea import inverse_dynamics
 from . import sqp_core
 from .base import SolveReport
-from .linear_rows import Block, linear_rows
+from .linear_rows import Block, first_interval, linear_rows
 
 
 class SqpBackend:
@@ -269,15 +269,17 @@ class SqpBackend:
         offsets, linear rows, bounds and labels."""
         m = self.m
         one = np.where(np.isfinite(self.robot.limits.tau_max), 1 - self.spec.margin, np.inf)
-        if np.any(np.isfinite(one)):  # never tighter than the start's own torque (as the
-            # linear rows do for its position and derivatives): a start near a limit plans
+        one = np.tile(one, (self.P, 1))
+        if np.any(np.isfinite(one)):  # on the first interval never tighter than the start's
+            # own torque (as the linear rows do for its position and derivatives)
             z = np.zeros(m)
             tau0 = inverse_dynamics(self.robot, X0[0], X0[1] if self.n >= 2 else z,
                                     X0[2] if self.n >= 3 else z)[0]  # fmt: skip
-            one = np.maximum(one, np.abs(tau0) / self.tau_scale)
+            first = first_interval(self.times, self.k)
+            one[first] = np.maximum(one[first], np.abs(tau0) / self.tau_scale)
         ctx = {"off": Cx @ X0, "Cu": Cu, "goff": gCx @ X0, "gCu": gCu, "gp": gp,
                "lin": self._linear_blocks(X0, Cx, Cu, gCx[:, 0], gCu[:, 0]),
-               "tlo": np.tile(-one, self.P), "thi": np.tile(one, self.P),
+               "tlo": -one.ravel(), "thi": one.ravel(),
                "tlab": [("torque", j, t) for t in self.times for j in range(m)]}  # fmt: skip
         if self.n_dist:
             # a margin at the points (1 mm + 10 % of the clearance), as the limits have theirs:
