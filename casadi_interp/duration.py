@@ -124,15 +124,20 @@ def free_time_min(planner: Planner, case: Case, max_duration: float, t_start: fl
     best: tuple[float, Candidate] | None = None
     spec = cand_b.attempt.spec
     split = 1 if planner._intervals_given else -(-MIN_TIME_INTERVALS // spec.intervals)
-    fine = dataclasses.replace(spec, intervals=spec.intervals * split)
+    k = spec.intervals * split
     # the bracketing plan on k·split intervals: the same trajectory, each interval split
     U = np.repeat(cand_b.report.x.reshape(spec.intervals, -1), split, axis=0)
-    for margin in (FINE_MARGIN, spec.margin):
-        hit = _descend(planner, case, dataclasses.replace(fine, margin=margin), T_b, U)
+    # first the case's own constraint points with the fine margin (cheap), then the points
+    # of the attempt that planned T_b (maybe the dense one) with the default margin
+    tries = [dataclasses.replace(case.spec, intervals=k, margin=FINE_MARGIN),
+             dataclasses.replace(spec, intervals=k)]  # fmt: skip
+    for fine in tries:
+        hit = _descend(planner, case, fine, T_b, U)
         if hit is not None and hit[0] < T_b:
             best = hit
-            how = (f"free-time SQP from the plan at {T_b:.4g} s on {fine.intervals} intervals,"
-                   f" {hit[1].report.iterations} iterations, margin {margin:g}")  # fmt: skip
+            how = (f"free-time SQP from the plan at {T_b:.4g} s on {k} intervals,"
+                   f" {hit[1].report.iterations} iterations, margin {fine.margin:g},"
+                   f" {fine.constraint_points} points per interval")  # fmt: skip
             break
     if best is None:  # the descent found nothing shorter that passes: the bisection instead
         return bisect_min_time(planner, case, max_duration, t_start, raise_on_failure)

@@ -29,6 +29,7 @@ Via-points are not handled (their normalised times t_i/T move across knots as T 
 from __future__ import annotations
 
 import time
+import weakref
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -61,9 +62,10 @@ def _unit_maps(n: int, k: int, fracs: tuple[float, ...]) -> tuple[np.ndarray, ..
     return maps
 
 
-def time_ctx(backend: SqpBackend, p: np.ndarray, T: float) -> dict:
+def time_ctx(backend: SqpBackend, p: np.ndarray, T: float, tau0=None) -> dict:
     """The rows' context at duration T [s] for the variables (vec W, T), with the ∂/∂T maps
-    that :meth:`SqpBackend.blocks` turns into the T column."""
+    that :meth:`SqpBackend.blocks` turns into the T column (``tau0``: the start's torques,
+    if known)."""
     n, k = backend.n, backend.k
     X0, gp, times, _ = backend.unpack(np.asarray(p, float))
     if times.size:
@@ -74,11 +76,36 @@ def time_ctx(backend: SqpBackend, p: np.ndarray, T: float) -> dict:
     c = np.arange(n)[None, None, :].astype(float)
     sx, dsx = T ** (c - r), (c - r) * T ** (c - r - 1)
     su, dsu = T ** (-r), -r * T ** (-r - 1)
-    ctx = backend.maps_ctx(X0, gp, Cx * sx, Cu * su, gCx * sx, gCu * su)
-    dlin = backend._linear_blocks(X0, Cx * dsx, Cu * dsu, (gCx * dsx)[:, 0], (gCu * dsu)[:, 0])
+    # the linear rows: G(T) = T^(-r) G(1) row by row (r the row's derivative), so only the
+    # offsets and bounds are built per T, with no control columns (Cu[..., :0])
+    G1, fam, labels = _unit_rows(backend, X0, Cx, Cu, gCx, gCu)
+    none, gnone = Cu[..., :0], gCu[..., :0]
+    _, c0, lo, hi, _ = backend._linear_blocks(X0, Cx * sx, none, (gCx * sx)[:, 0],
+                                              gnone[:, 0], labels=False)  # fmt: skip
+    dc = backend._linear_blocks(X0, Cx * dsx, none, (gCx * dsx)[:, 0], gnone[:, 0],
+                                labels=False)[1]  # fmt: skip
+    lin = (G1 * (T ** -fam)[:, None], c0, lo, hi, labels)
+    ctx = backend.maps_ctx(X0, gp, Cx * sx, Cu * su, gCx * sx, gCu * su, lin=lin, tau0=tau0)
     ctx.update({"doff": (Cx * dsx) @ X0, "dCu": Cu * dsu, "dgoff": (gCx * dsx) @ X0,
-                "dgCu": gCu * dsu, "dlin": dlin[:2]})  # fmt: skip
+                "dgCu": gCu * dsu, "dlin": (G1 * (-fam * T ** (-fam - 1))[:, None], dc)})
     return ctx
+
+
+_ROWS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+_FAMILY = {"position": 0, "velocity": 1, "acceleration": 2, "jerk": 3}
+
+
+def _unit_rows(backend: SqpBackend, X0, Cx, Cu, gCx, gCu) -> tuple[np.ndarray, np.ndarray, list]:
+    """(G at T = 1, each row's derivative order r, labels), once per back-end (G is X0-free)."""
+    hit = _ROWS.get(backend)
+    if hit is None:
+        G, _, _, _, labels = backend._linear_blocks(X0, Cx, Cu, gCx[:, 0], gCu[:, 0])
+        fam = np.array([_FAMILY.get(nm, int(nm.rsplit(" ", 1)[-1]) if nm.startswith("end")
+                                    else -1) for nm, _, _ in labels], float)  # fmt: skip
+        if np.any(fam < 0):  # pragma: no cover - a row family this module does not know
+            raise SolverError(f"free time: unknown linear row families in {set(labels)}")
+        hit = _ROWS[backend] = (G, fam, labels)
+    return hit
 
 
 def descend(backend: SqpBackend, p: np.ndarray, T0: float, U0: np.ndarray, *,
@@ -91,6 +118,7 @@ def descend(backend: SqpBackend, p: np.ndarray, T0: float, U0: np.ndarray, *,
     delta = 2 * REG / max(float(W0 @ W0), 1e-12)  # proximal curvature on W (in H only)
     rho = 20.0 / T0
     T_lo = max(lower, 0.05 * T0)
+    tau0 = backend.start_torque(backend.unpack(np.asarray(p, float))[0])
 
     B = np.diag(np.r_[np.full(km, delta), rho])  # the Lagrangian's curvature, by BFGS
     last: dict = {}
@@ -100,7 +128,7 @@ def descend(backend: SqpBackend, p: np.ndarray, T0: float, U0: np.ndarray, *,
         W, T = x[:-1], float(x[-1])
         if T <= 0.5 * T_lo:  # far below the bound: maps blow up; reject the trial point
             return np.inf, None, None, np.full(n_rows, np.nan), None, np.inf
-        ctx = time_ctx(backend, p, T)
+        ctx = time_ctx(backend, p, T, tau0)
         blocks, loss = backend.blocks(W, ctx, jac)
         g = np.concatenate([b.value for b in blocks] + [[T]])
         if not jac:
@@ -118,7 +146,7 @@ def descend(backend: SqpBackend, p: np.ndarray, T0: float, U0: np.ndarray, *,
         last.update(x=x.copy(), J=J)
         return T, np.r_[np.zeros(km), 1.0], B, g, J, float(loss[0])
 
-    blocks, _ = backend.blocks(W0, time_ctx(backend, p, T0), jac=False)
+    blocks, _ = backend.blocks(W0, time_ctx(backend, p, T0, tau0), jac=False)
     n_rows = sum(b.value.size for b in blocks) + 1
     lo = np.concatenate([b.lo for b in blocks] + [[T_lo]])
     hi = np.concatenate([b.hi for b in blocks] + [[np.inf]])

@@ -21,14 +21,14 @@ class Block:
     labels: list
 
 
-def linear_rows(limits, spec, times, end: str, X0, Cx, Cu, CxT, CuT):
+def linear_rows(limits, spec, times, end: str, X0, Cx, Cu, CxT, CuT, labels: bool = True):
     """Limit rows that are linear in U: (G, c, lo, hi, labels) with value G·vec(U) + c, from
     the point maps (Cx, Cu) (eq. 9) at the constraint points' ``times`` (fractions of T), the
     limits tightened by ``spec.margin`` (on the first interval never past the start state X0's
-    own value); with end
-    "smooth" also q^(r)(T) = 0 for r = 2 … n−1 from the maps at T (CxT, CuT)."""
+    own value); with end "smooth" also q^(r)(T) = 0 for r = 2 … n−1 from the maps at T (CxT,
+    CuT). Row (p, j) of a family is point p, joint j; ``labels=False``: an empty label list."""
     lim, mg, n, P = limits, spec.margin, spec.order, len(times)
-    m = lim.q_max.size
+    m, k = lim.q_max.size, Cu.shape[-1]
     half = 0.5 * (lim.q_max - lim.q_min)
     shrink = np.where(np.isfinite(half), mg * 0.1 * half, 0.0)
     one = np.ones(m) * (1 - mg)
@@ -39,34 +39,34 @@ def linear_rows(limits, spec, times, end: str, X0, Cx, Cu, CxT, CuT):
     if np.any(np.isfinite(lim.j_max)) and n >= 3:
         specs.append((3, lim.j_max, -one, one, "jerk"))
     first = first_interval(times, spec.intervals)
-    G, c, lo, hi, labels = [], [], [], [], []
+    G, c, lo, hi, labs = [], [], [], [], []
     for r, scale, lo_r, hi_r, name in specs:
         s = np.broadcast_to(np.asarray(scale, float), (m,))
-        joints = [j for j in range(m) if np.isfinite(s[j]) and
-                  (np.isfinite(lo_r[j]) or np.isfinite(hi_r[j]))]  # fmt: skip
-        full = np.kron(Cu[r], np.eye(m)) / np.tile(s, P)[:, None]  # rows p·m + j
-        off = ((Cx[r] @ X0) / s).ravel()
-        rows = np.array([p * m + j for p in range(P) for j in joints], dtype=int)
-        lo_p, hi_p = np.tile(lo_r[joints], (P, 1)), np.tile(hi_r[joints], (P, 1))
+        J = np.flatnonzero(np.isfinite(s) & (np.isfinite(lo_r) | np.isfinite(hi_r)))
+        G4 = np.zeros((P, J.size, k, m))
+        G4[:, np.arange(J.size), :, J] = Cu[r][None] / s[J][:, None, None]
+        off = (Cx[r] @ X0)[:, J] / s[J]
+        lo_p, hi_p = np.tile(lo_r[J], (P, 1)), np.tile(hi_r[J], (P, 1))
         if r < n:  # a start at (or within the margin of) a limit stays plannable: on the
             # first interval its own value is allowed (within the limit: checked at the boundary)
-            with np.errstate(invalid="ignore"):
-                x0 = np.where(np.isfinite(s), X0[r] / s, 0.0)[joints]
+            x0 = X0[r, J] / s[J]
             lo_p[first] = np.minimum(lo_p[first], x0)
             hi_p[first] = np.maximum(hi_p[first], x0)
-        G.append(full[rows])
-        c.append(off[rows])
+        G.append(G4.reshape(P * J.size, k * m))
+        c.append(off.ravel())
         lo.append(lo_p.ravel())
         hi.append(hi_p.ravel())
-        labels += [(name, j, t) for t in times for j in joints]
+        if labels:
+            labs += [(name, int(j), t) for t in times for j in J]
     if end == "smooth" and spec.formulation != "paper":
         for r in range(2, n):
             G.append(np.kron(CuT[r], np.eye(m)))
             c.append((CxT[r] @ X0).ravel())
             lo.append(np.zeros(m))
             hi.append(np.zeros(m))
-            labels += [(f"end derivative {r}", j, 1.0) for j in range(m)]
-    return np.vstack(G), np.concatenate(c), np.concatenate(lo), np.concatenate(hi), labels
+            if labels:
+                labs += [(f"end derivative {r}", j, 1.0) for j in range(m)]
+    return np.vstack(G), np.concatenate(c), np.concatenate(lo), np.concatenate(hi), labs
 
 
 def first_interval(times, intervals: int) -> np.ndarray:

@@ -182,10 +182,10 @@ class SqpBackend:
         return (o[0].copy(), o[1].copy(), None, None, o[2].copy(), o[3].copy(), o[4].copy())
 
     # ---- one solve ----------------------------------------------------------------------------
-    def _linear_blocks(self, X0, Cx, Cu, CxT, CuT):
+    def _linear_blocks(self, X0, Cx, Cu, CxT, CuT, labels: bool = True):
         """See :func:`casadi_interp.solvers.linear_rows.linear_rows`."""
         return linear_rows(self.robot.limits, self.spec, self.times, self.end, X0, Cx, Cu,
-                           CxT, CuT)  # fmt: skip
+                           CxT, CuT, labels)  # fmt: skip
 
     def _objective(self, X0, dt):
         """S(U) = Σ W (Gx X0 + Gq U)² over Gauss–Legendre nodes: (Gx X0, Gq, W)."""
@@ -264,21 +264,26 @@ class SqpBackend:
             ctx["quad"] = (ox, Gq, W, np.kron(2 * Gq.T @ (W[:, None] * Gq), np.eye(m)))
         return ctx
 
-    def maps_ctx(self, X0, gp, Cx, Cu, gCx, gCu) -> dict:
+    def start_torque(self, X0) -> np.ndarray:
+        """τ at the start state X0 (order, dof), numpy RNEA."""
+        z = np.zeros(self.m)
+        return inverse_dynamics(self.robot, X0[0], X0[1] if self.n >= 2 else z,
+                                X0[2] if self.n >= 3 else z)[0]  # fmt: skip
+
+    def maps_ctx(self, X0, gp, Cx, Cu, gCx, gCu, lin=None, tau0=None) -> dict:
         """The rows' context from the point maps (Cx, Cu) and the goal-time maps (gCx, gCu):
-        offsets, linear rows, bounds and labels."""
+        offsets, linear rows (``lin`` if the caller has them), bounds and labels; ``tau0``:
+        the start's torques if known (:meth:`start_torque`)."""
         m = self.m
         one = np.where(np.isfinite(self.robot.limits.tau_max), 1 - self.spec.margin, np.inf)
         one = np.tile(one, (self.P, 1))
         if np.any(np.isfinite(one)):  # on the first interval never tighter than the start's
             # own torque (as the linear rows do for its position and derivatives)
-            z = np.zeros(m)
-            tau0 = inverse_dynamics(self.robot, X0[0], X0[1] if self.n >= 2 else z,
-                                    X0[2] if self.n >= 3 else z)[0]  # fmt: skip
+            tau0 = self.start_torque(X0) if tau0 is None else tau0
             first = first_interval(self.times, self.k)
             one[first] = np.maximum(one[first], np.abs(tau0) / self.tau_scale)
         ctx = {"off": Cx @ X0, "Cu": Cu, "goff": gCx @ X0, "gCu": gCu, "gp": gp,
-               "lin": self._linear_blocks(X0, Cx, Cu, gCx[:, 0], gCu[:, 0]),
+               "lin": lin or self._linear_blocks(X0, Cx, Cu, gCx[:, 0], gCu[:, 0]),
                "tlo": -one.ravel(), "thi": one.ravel(),
                "tlab": [("torque", j, t) for t in self.times for j in range(m)]}  # fmt: skip
         if self.n_dist:
