@@ -1,13 +1,12 @@
 """Batch planning: plan_many on a process pool and a Dask LocalCluster equals serial planning bit
-for bit; failures are results; the resumable ``batch`` CLI; feasibility maps."""
+for bit, also after a worker is killed; up-front option errors; feasibility maps. (The jobs'
+failures as results: test_batch_jobs.py; the ``batch`` CLI: test_cli_cmd_batch.py.)"""
 
 from __future__ import annotations
 
 import csv
 import os
 import signal
-import subprocess
-import sys
 import time
 from pathlib import Path
 
@@ -80,19 +79,6 @@ def test_planner_plan_many_serial_with_per_target_dicts(robot, reference):
     assert_same(got, ref)
 
 
-def test_every_failure_is_a_result(robot):
-    items = [{"target": {"position": [5.0, 0, 0]}},  # out of reach
-             {"target": {"positon": [0.3, 0, 0.4]}},  # misspelt key
-             {"target": {"position": [0.3, 0, 0.4]}, "duration": -1.0},  # bad duration
-             {"target": {"position": [0.3, 0, 0.4]}, "q0": [9.0] * 6}]  # fmt: skip
-    got = ci.plan_many(robot, items, progress=False)
-    assert [r.success for r in got] == [False] * 4
-    assert [r.status for r in got] == ["unreachable", "invalid_input", "invalid_input",
-                                       "invalid_input"]  # fmt: skip
-    assert "positon" in got[1].message and "duration" in got[2].message
-    assert "joint 1" in got[3].message
-
-
 def test_options_that_fail_every_plan_raise_up_front(robot):
     t = irb120_targets(1)
     with pytest.raises(ci.CasadiInterpError, match="solver"):
@@ -105,18 +91,7 @@ def test_options_that_fail_every_plan_raise_up_front(robot):
         ci.plan_many(robot, t, workers=-2)
 
 
-def test_unreachable_scheduler_is_a_clear_input_error_within_10_s(robot):
-    t0 = time.perf_counter()
-    with pytest.raises(ci.InputError, match="cannot reach the Dask scheduler"):
-        ci.plan_many(robot, irb120_targets(1), executor="tcp://127.0.0.1:9", progress=False)
-    assert time.perf_counter() - t0 < 10.0
-    t0 = time.perf_counter()
-    rc = main(["batch", str(ROOT / "tests" / "data" / "missing.csv"), "--out", "unused",
-               "--scheduler", "tcp://127.0.0.1:9"])  # fmt: skip
-    assert rc == 1 and time.perf_counter() - t0 < 10.0
-
-
-# ---- the CLI ------------------------------------------------------------------------------------
+# ---- the CLI (helpers shared with test_cli_cmd_batch.py) --------------------------------------------------------------------------------
 def write_csv(path: Path, targets, durations=None, extra_lines=()):
     with open(path, "w", newline="") as f:
         w = csv.writer(f)
@@ -145,75 +120,6 @@ def _quat(R) -> list[float]:
 def rows(out: Path) -> list[dict]:
     with open(out / "summary.csv", newline="") as f:
         return list(csv.DictReader(f))
-
-
-def test_cli_malformed_row_is_named_by_line_and_the_rest_planned(tmp_path):
-    src = tmp_path / "t.csv"
-    write_csv(src, irb120_targets(2), extra_lines=["0.3,abc,0.4,1,0,0,0,2"])
-    assert main(["batch", str(src), "--out", str(tmp_path / "o"), "--keep-results"]) == 0
-    r = rows(tmp_path / "o")
-    assert [x["index"] for x in r] == ["0", "1", "2"]
-    assert [x["success"] for x in r] == ["1", "1", "0"]
-    assert r[2]["status"] == "invalid_input" and "line 4" in r[2]["message"]
-    assert "abc" in r[2]["message"]
-    assert (tmp_path / "o" / "feasibility.png").stat().st_size > 0
-    res = ci.load_result(tmp_path / "o" / "results" / "1.json")
-    assert res.success
-
-
-def test_cli_unknown_column_names_it_and_the_valid_ones(tmp_path, capsys):
-    src = tmp_path / "t.csv"
-    src.write_text("x,y,z,colour\n0.3,0,0.4,red\n")
-    assert main(["batch", str(src), "--out", str(tmp_path / "o")]) == 1
-    err = capsys.readouterr().err
-    assert "colour" in err and "valid" in err and "roll" in err
-
-
-def test_cli_another_batch_in_out_is_refused_unless_force(tmp_path, capsys):
-    a, b = tmp_path / "a.jsonl", tmp_path / "b.jsonl"
-    a.write_text('{"x": 5, "y": 0, "z": 0}\n')
-    b.write_text('{"x": 0, "y": 5, "z": 0}\n{"x": 0, "y": 0, "z": 5}\n')
-    out = str(tmp_path / "o")
-    assert main(["batch", str(a), "--out", out]) == 0
-    assert main(["batch", str(b), "--out", out]) == 1
-    assert "--force" in capsys.readouterr().err
-    assert len(rows(tmp_path / "o")) == 1
-    assert main(["batch", str(b), "--out", out, "--force"]) == 0
-    assert [x["status"] for x in rows(tmp_path / "o")] == ["unreachable", "unreachable"]
-
-
-def test_cli_killed_mid_batch_resumes_without_losing_or_duplicating_rows(tmp_path):
-    """SIGKILL the whole CLI (and its 2 workers) once rows appear; the re-run plans the rest."""
-    targets = irb120_targets(8, seed=11)
-    durations = [2.0, 0.3, 2.0, 0.3, 2.0, 0.3, 2.0, 0.3]  # 0.3 s: slow failures, time to kill
-    src = tmp_path / "t.csv"
-    write_csv(src, targets, durations)
-    out = tmp_path / "o"
-    cmd = [sys.executable, "-m", "casadi_interp.cli", "batch", str(src), "--out", str(out),
-           "--workers", "2"]  # fmt: skip
-    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                            start_new_session=True)  # fmt: skip
-    try:
-        deadline = time.monotonic() + 120
-        while time.monotonic() < deadline and proc.poll() is None:
-            p = out / "summary.csv"
-            if p.exists() and len(p.read_text().splitlines()) >= 2:  # header + a row
-                break
-            time.sleep(0.02)
-        assert proc.poll() is None, "the batch ended before it could be killed"
-        os.killpg(proc.pid, signal.SIGKILL)
-    finally:
-        proc.wait(timeout=30)
-    before = rows(out)
-    assert 1 <= len(before) < len(targets)
-    assert main(["batch", str(src), "--out", str(out)]) == 0
-    after = rows(out)
-    assert [int(r["index"]) for r in after] == list(range(len(targets)))  # complete, no dupes
-    kept = {r["index"]: r for r in before}
-    for r in after:  # rows finished before the kill are not planned again
-        if r["index"] in kept:
-            assert r == kept[r["index"]]
-    assert all(r["success"] == ("1" if float(r["duration"]) == 2.0 else "0") for r in after)
 
 
 def test_feasibility_map_and_reachmap_cli(tmp_path, robot):

@@ -1,47 +1,51 @@
-"""batch_files: the targets file (CSV, JSON lines) → plan items in SI units, errors naming the
-line, the file's SHA-256."""
+"""batch_files: a batch's output folder: the manifest that names the batch, resume or refusal
+of a folder holding another batch, and summary.csv appended line by line (a torn line dropped)."""
 
 from __future__ import annotations
 
-import hashlib
-import math
+import json
 
 import pytest
 
-from casadi_interp.batch_files import read_targets
+from casadi_interp.batch_files import SUMMARY, Summary, manifest, prepare_out
 from casadi_interp.errors import InputError
 
-CSV = "x,y,z,roll,pitch,yaw,duration\n0.3,0.1,0.4,90,0,0,1.5\n0.3,oops,0.4,0,0,0,2\n\n0.3,0.1\n"
+
+def test_prepare_out_resumes_the_same_batch_and_refuses_another(tmp_path):
+    out = tmp_path / "o"
+    want = manifest("ab" * 32, 3, {"robot": "irb120", "duration": 2.0})
+    assert want["targets_sha256"] == "ab" * 32 and want["n_targets"] == 3
+    assert prepare_out(out, want, force=False) is False  # a fresh folder
+    assert json.loads((out / "batch.json").read_text()) == want
+    Summary(out / "summary.csv").close()
+    assert prepare_out(out, want, force=False) is True  # the same batch: resume
+    other = manifest("cd" * 32, 3, {"robot": "irb120", "duration": 2.0})
+    with pytest.raises(InputError, match="holds another batch .*--force"):
+        prepare_out(out, other, force=False)
+    assert prepare_out(out, other, force=True) is False
+    assert not (out / "summary.csv").exists()  # cleared for the new batch
+    assert json.loads((out / "batch.json").read_text()) == other
 
 
-def test_csv_rows_become_plan_items_in_radians_and_bad_rows_name_their_line(tmp_path):
-    p = tmp_path / "t.csv"
-    p.write_text(CSV)
-    rows, digest = read_targets(p, deg=True)
-    assert digest == hashlib.sha256(CSV.encode()).hexdigest()
-    assert [(r.index, r.line) for r in rows] == [(0, 2), (1, 3), (2, 5)]
-    item = rows[0].item
-    assert item["target"]["position"] == [0.3, 0.1, 0.4] and item["duration"] == 1.5
-    assert item["target"]["rpy"] == pytest.approx([math.pi / 2, 0.0, 0.0], abs=1e-15)
-    assert rows[1].item is None and rows[1].error == "line 3: y = 'oops' is not a number"
-    assert rows[2].error == "line 5: 2 fields, the header has 7"
-    rad, _ = read_targets(p)
-    assert rad[0].item["target"]["rpy"] == [90.0, 0.0, 0.0]  # radians taken as given
-
-
-def test_json_lines_equal_the_csv_rows(tmp_path):
-    p = tmp_path / "t.jsonl"
-    p.write_text('{"x": 0.3, "y": 0.1, "z": 0.4, "roll": 1.0, "pitch": 0, "yaw": 0, '
-                 '"duration": 1.5}\n')  # fmt: skip
-    c = tmp_path / "t.csv"
-    c.write_text("x,y,z,roll,pitch,yaw,duration\n0.3,0.1,0.4,1.0,0,0,1.5\n")
-    assert read_targets(p)[0][0].item == read_targets(c)[0][0].item
-
-
-def test_unknown_column_and_missing_file_are_input_errors(tmp_path):
-    p = tmp_path / "t.csv"
-    p.write_text("x,y,z,speed\n0,0,0,1\n")
-    with pytest.raises(InputError, match=r"line 1: unknown column\(s\) \['speed'\]; valid:"):
-        read_targets(p)
-    with pytest.raises(InputError, match="cannot read"):
-        read_targets(tmp_path / "none.csv")
+def test_summary_appends_rows_and_drops_a_torn_last_line(tmp_path):
+    path = tmp_path / "summary.csv"
+    s = Summary(path)
+    s.append({"index": 1, "status": "solved", "success": 1})
+    s.append({"index": 0, "status": "worker_lost", "success": 0})
+    s.close(sort=False)
+    with open(path, "a") as f:
+        f.write("2,half a li")  # killed mid-write
+    again = Summary(path)
+    assert again.done() == {1}  # a target lost with its worker is planned again
+    assert sorted(again.rows) == [0, 1]
+    again.append({"index": 0, "status": "solved", "success": 1})
+    again.close()  # sorted: one row per index, in index order
+    lines = path.read_text().splitlines()
+    assert lines[0] == ",".join(SUMMARY) and len(lines) == 3
+    assert [ln.split(",")[0] for ln in lines[1:]] == ["0", "1"]
+    final = Summary(path)
+    assert final.done() == {0, 1}
+    final.close(sort=False)
+    path.write_text("index,colour\n")
+    with pytest.raises(InputError, match="not a summary.csv of this version"):
+        Summary(path)
