@@ -91,7 +91,7 @@ def test_options_that_fail_every_plan_raise_up_front(robot):
         ci.plan_many(robot, t, workers=-2)
 
 
-# ---- the CLI (helpers shared with test_cli_cmd_batch.py) --------------------------------------------------------------------------------
+# ---- helpers of the CLI tests (also used by test_cli_cmd_batch.py) --------------------------
 def write_csv(path: Path, targets, durations=None, extra_lines=()):
     with open(path, "w", newline="") as f:
         w = csv.writer(f)

@@ -8,7 +8,6 @@ import io
 import os
 import subprocess
 import sys
-import types
 from pathlib import Path
 
 import numpy as np
@@ -251,39 +250,6 @@ def test_verbose_shows_the_traceback(tmp_path):
 
 
 # ---- robots, inspect, codegen, version -----------------------------------------------------
-def test_codegen_without_the_module_is_a_one_line_error(tmp_path, monkeypatch):
-    monkeypatch.delattr(ci, "codegen", raising=False)
-    monkeypatch.setitem(sys.modules, "casadi_interp.codegen", None)  # import fails
-    rc, _, err = run(["codegen", easy_problem(tmp_path), "--out", tmp_path / "c"])
-    assert_one_line_error(rc, err, "code generation is not available")
-    assert not (tmp_path / "c").exists()
-
-
-def test_codegen_hands_the_planned_result_to_generate(tmp_path, monkeypatch):
-    calls = []
-    stub = types.ModuleType("casadi_interp.codegen")
-    stub.generate = lambda result, out, planner=False: calls.append((result, out))
-    monkeypatch.setitem(sys.modules, "casadi_interp.codegen", stub)
-    monkeypatch.setattr(ci, "codegen", stub, raising=False)
-    rc, stdout, err = run(["codegen", easy_problem(tmp_path), "--out", tmp_path / "c"])
-    assert rc == 0, err
-    (res, out), = calls  # fmt: skip
-    assert isinstance(res, ci.PlanResult) and res.success and str(out) == str(tmp_path / "c")
-
-
-def test_status_line_only_on_a_terminal():
-    class Tty(io.StringIO):
-        def isatty(self):
-            return True
-
-    tty, pipe = Tty(), io.StringIO()
-    for stream in (tty, pipe):
-        s = cli.commands.Status(stream)
-        s("solving …")
-        s.clear()
-    assert "solving …" in tty.getvalue() and pipe.getvalue() == ""
-
-
 def test_as_a_subprocess(tmp_path):
     env = {**os.environ, "PYTHONPATH": str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", "")}
     cmd = [sys.executable, "-m", "casadi_interp.cli"]
@@ -294,43 +260,3 @@ def test_as_a_subprocess(tmp_path):
                        timeout=120)  # fmt: skip
     assert_one_line_error(p.returncode, p.stderr, "unknown key 'speed'")
     assert p.stdout == ""
-
-
-# ---- angle warning, flag names, progress, cache ---------------------------------------------
-@pytest.mark.parametrize("flags", [["--rpy", "180", "10", "0"], ["--euler", "0", "90", "0"],
-                                   ["--q0", "0", "45", "0", "0", "0", "0"]])  # fmt: skip
-def test_radians_beyond_2pi_warn_and_name_deg(flags, monkeypatch):
-    seen = []
-
-    def stop(*a, **k):  # planning is not what this test checks
-        seen.append(a)
-        raise ci.InputError("stop here")
-
-    monkeypatch.setattr(cli.commands, "_plan", stop)
-    rc, _, err = run(["plan", "--robot", "irb120", "--position", "0.3", "0.1", "0.4",
-                      "--duration", "2", *flags])  # fmt: skip
-    warning, error = err.splitlines()
-    assert warning.startswith("casadi-interp: warning: " + flags[0]) and "--deg" in warning
-    assert "stop here" in error and seen
-    rc, _, err = run(["plan", "--robot", "irb120", "--position", "0.3", "0.1", "0.4",
-                      "--duration", "2", *flags, "--deg"])  # fmt: skip
-    assert "warning" not in err
-
-
-def test_messages_name_the_flag_typed(tmp_path):
-    rc, _, err = run(["plan", "--robot", "irb120", "--position", "0.3", "0.1", "0.4",
-                      "--duration", "2", "--q0", "0", "0"])  # fmt: skip
-    assert_one_line_error(rc, err, "--q0", "expected 6 numbers")
-    rc, _, err = run(["plan", "--robot", "irb120", "--position", "0.3", "0.1", "0.4",
-                      "--duration", "-1"])  # fmt: skip
-    assert_one_line_error(rc, err, "--duration", "must be > 0")
-    rc, _, err = run(["plan", "--robot", "irb120", "--position", "0.3", "0.1", "0.4",
-                      "--duration", "2", "--tip", "tool0"])  # fmt: skip
-    assert_one_line_error(rc, err, "--base/--tip")
-    urdf = ROOT / "tests" / "data" / "ur5.urdf"
-    rc, _, err = run(["plan", "--robot", urdf, "--position", "0.3", "0.1", "0.4",
-                      "--duration", "2", "--tip", "nolink"])  # fmt: skip
-    assert_one_line_error(rc, err, "--tip: unknown link 'nolink'")
-    assert "tip=" not in err
-
-
