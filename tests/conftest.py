@@ -1,5 +1,6 @@
 """Shared fixtures for the robot-model tests: the built-in IRB-120, its reference oracle, and
-factories for random DH robots (all randomness through np.random.default_rng(seed))."""
+factories for random DH robots (all randomness through np.random.default_rng(seed)); a quick
+IRB-120 plan and a hand-made result for the figures' tests."""
 
 from __future__ import annotations
 
@@ -113,3 +114,36 @@ def make_dh_rows():
 def make_transform():
     """Factory: make(seed) → a random rigid transform (4, 4)."""
     return lambda seed: random_transform(np.random.default_rng(seed))
+
+
+@pytest.fixture(scope="session")
+def planned_irb120():
+    """A quick IRB-120 plan, drawn by the figures' tests (test_plots_*.py): a pose and twist
+    reached by q* = (0.3, 0.2, -0.2, 0.1, 0.3, 0.2)."""
+    robot = ci.load_robot("irb120")
+    q = np.array([0.3, 0.2, -0.2, 0.1, 0.3, 0.2])
+    tw = robot.twist(q, 0.1 * q)
+    target = ci.Target.from_pose(robot.fk(q), tw[:3], tw[3:])
+    return ci.plan(robot, target, 2.0)
+
+
+def handmade_result(make_random_robot, order=2, intervals=3, seed=3, attempts=None):
+    """A PlanResult built by hand (no solver): a 3-joint robot with a prismatic joint."""
+    robot = make_random_robot(seed, n=3, prismatic=(1,))
+    rng = np.random.default_rng(seed)
+    start = np.zeros((order, 3))
+    start[0] = [0.1, 0.05, -0.1]
+    traj = ci.Trajectory(1.5, start, rng.normal(size=(intervals, 3)), robot=robot)
+    T = robot.fk(traj.position(1.5)[0])
+    target = ci.Target.from_pose(T)
+    if attempts is None:
+        attempts = (ci.AttemptRecord("reach", "Solve_Succeeded", True, 3,
+                                     loss_history=(1.0, 1e-3, 0.0, 1e-20),
+                                     objective_history=(2.0, 1.5, 1.2, 1.1),
+                                     violation_history=(0.5, 1e-3, 1e-9, 0.0)),)  # fmt: skip
+    return ci.PlanResult(
+        success=True, status="solved", violations=(), loss=1e-20, iterations=3,
+        solve_time=0.01, build_time=0.1, loss_history=np.array([1.0, 1e-3, 0.0, 1e-20]),
+        controls=traj.controls, trajectory=traj, target=target, robot=robot,
+        attempts=attempts, winner=attempts[-1].name if attempts else "",
+    )  # fmt: skip
