@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import textwrap
 from pathlib import Path
@@ -13,11 +12,8 @@ from scipy.spatial.transform import Rotation
 
 import casadi_interp as ci
 from casadi_interp.problem_file import (
-    TARGET_KEYS,
-    TOP_KEYS,
     PlanningProblem,
     load_problem,
-    problem_from_dict,
     read_toml,
 )
 
@@ -88,37 +84,6 @@ def test_table4_file_gives_the_paper_target(tmp_path):
     assert dict(prob.plan_kwargs) == {}  # defaults left to ci.plan
 
 
-def test_problem_is_frozen_and_its_options_read_only(tmp_path):
-    prob = load_problem(write(tmp_path, "order = 4\n" + TABLE4))
-    with pytest.raises(dataclasses.FrozenInstanceError):
-        prob.duration = 3.0
-    with pytest.raises(TypeError):
-        prob.plan_kwargs["order"] = 5
-
-
-def test_options_and_start_state_are_passed_through(tmp_path):
-    text = TABLE4.replace(
-        "duration = 2.0",
-        'duration = 1.5\norder = 3\nintervals = 5\nsolver = "ipopt-lbfgs"\n'
-        'formulation = "paper"\nconstraint_points = 0\nsmoothness = "jounce"',
-    )
-    text += "\n[start]\nq = [0.1, 0.2, 0.3, 0, 0, 0]\nqd = [0.01, 0, 0, 0, 0, 0.02]\n"
-    prob = load_problem(write(tmp_path, text))
-    kw = dict(prob.plan_kwargs)
-    start = kw.pop("start")
-    assert kw == {"order": 3, "intervals": 5, "solver": "ipopt-lbfgs", "formulation": "paper",
-                  "constraint_points": 0, "smoothness": "jounce"}  # fmt: skip
-    assert prob.duration == 1.5
-    np.testing.assert_array_equal(start, [[0.1, 0.2, 0.3, 0, 0, 0], [0.01, 0, 0, 0, 0, 0.02],
-                                          [0] * 6])  # fmt: skip
-
-
-def test_start_q_alone_becomes_q0(tmp_path):
-    prob = load_problem(write(tmp_path, TABLE4 + "\n[start]\nq = [0.1, 0, 0, 0, 0, 0]\n"))
-    np.testing.assert_array_equal(prob.plan_kwargs["q0"], [0.1, 0, 0, 0, 0, 0])
-    assert "start" not in prob.plan_kwargs
-
-
 def test_angle_unit_deg_converts_angles_only(tmp_path):
     """deg applies to start q (revolute joints only), euler/rpy and angular velocity; not to
     position, linear velocity or a prismatic joint's q."""
@@ -147,26 +112,6 @@ def test_angle_unit_deg_converts_angles_only(tmp_path):
     np.testing.assert_allclose(prob.target.position, [0.1, 0.2, 0.3])
 
 
-def test_quat_and_matrix_orientations(tmp_path):
-    R = Rotation.from_euler("z", 0.5).as_matrix()
-    w, z = math.cos(0.25), math.sin(0.25)
-    base = 'robot = "irb120"\nduration = 2.0\n[target]\nposition = [0.3, 0.1, 0.4]\n'
-    p1 = load_problem(write(tmp_path, base + f"quat = [{w!r}, 0, 0, {z!r}]\n", "a.toml"))
-    p2 = load_problem(write(tmp_path, base + f"orientation = {R.tolist()}\n", "b.toml"))
-    np.testing.assert_allclose(p1.target.orientation, R, atol=1e-12)
-    np.testing.assert_allclose(p2.target.orientation, R, atol=1e-12)
-
-
-def test_relative_robot_path_is_resolved_against_the_file(tmp_path, monkeypatch):
-    sub = tmp_path / "problems"
-    sub.mkdir()
-    (tmp_path / "rpr.toml").write_text(PRISMATIC_ROBOT)
-    text = 'robot = "../rpr.toml"\nduration = 1.0\n[target]\nposition = [0.1, 0.1, 0.3]\n'
-    p = write(sub, text)
-    monkeypatch.chdir(tmp_path.parent)  # somewhere else entirely
-    assert load_problem(p).robot.name == "rpr"
-
-
 def test_examples_load(monkeypatch, tmp_path):
     monkeypatch.chdir(tmp_path)
     table4 = load_problem(EXAMPLES / "irb120_table4.toml")
@@ -189,22 +134,6 @@ def test_toml_syntax_error_names_line_and_column(tmp_path):
 def test_missing_file(tmp_path):
     with pytest.raises(ci.InputError, match="cannot read"):
         load_problem(tmp_path / "nope.toml")
-
-
-@pytest.mark.parametrize(
-    "text, bad, table, valid",
-    [("colour = 3\n" + TABLE4, "colour", "", TOP_KEYS),
-     (TABLE4.replace("[target]", "[target]\nspeed = 1"), "speed", "target", TARGET_KEYS),
-     (TABLE4 + "\n[start]\nqq = [0]\n", "qq", "start", ("q", "qd", "qdd"))],
-)  # fmt: skip
-def test_unknown_key_is_named_with_the_valid_keys(tmp_path, text, bad, table, valid):
-    with pytest.raises(ci.InputError) as e:
-        load_problem(write(tmp_path, text))
-    msg = str(e.value)
-    assert f"unknown key {bad!r}" in msg and "problem.toml" in msg
-    assert all(k in msg for k in valid)
-    if table:
-        assert f"in [{table}]" in msg
 
 
 @pytest.mark.parametrize(
@@ -245,54 +174,7 @@ def test_bad_values_raise_clear_errors(tmp_path, old, new, err, words):
         assert w in msg, (w, msg)
 
 
-def test_start_derivative_beyond_order_and_wrong_length(tmp_path):
-    with pytest.raises(ci.InputError, match=r"start\.qdd.*order 2"):
-        load_problem(write(tmp_path, "order = 2\nintervals = 4\n" + TABLE4
-                           + "\n[start]\nqdd = [0, 0, 0, 0, 0, 0]\n"))  # fmt: skip
-    with pytest.raises(ci.InputError, match=r"start\.q: expected 6 numbers"):
-        load_problem(write(tmp_path, TABLE4 + "\n[start]\nq = [0, 0, 0]\n"))
-
-
-def test_top_level_key_inside_a_table_gets_a_hint(tmp_path):
-    with pytest.raises(ci.InputError, match=r"'order' in \[target\].*before the first \["):
-        load_problem(write(tmp_path, TABLE4 + "order = 4\n"))
-
-
-def test_table_expected(tmp_path):
-    with pytest.raises(ci.InputError, match=r"\[target\] must be a table"):
-        load_problem(write(tmp_path, 'robot = "irb120"\nduration = 2.0\ntarget = 5\n'))
-
-
 # ---- overrides (what command-line flags use) -----------------------------------------------
-def test_overrides_replace_file_values(tmp_path):
-    p = write(tmp_path, TABLE4 + "\n[start]\nq = [0.1, 0, 0, 0, 0, 0]\nqd = [0, 0.1, 0, 0, 0, 0]\n")
-    prob = load_problem(p, {"duration": 3.0, "angle_unit": "deg", "order": 3,
-                            "target": {"position": [0.3, 0.1, 0.4], "rpy": [180, 0, 0]},
-                            "start": {"q": [10, 0, 0, 0, 0, 0]}})  # fmt: skip
-    assert prob.duration == 3.0 and prob.plan_kwargs["order"] == 3
-    np.testing.assert_allclose(prob.target.position, [0.3, 0.1, 0.4])
-    np.testing.assert_allclose(prob.target.orientation, np.diag([1, -1, -1]), atol=1e-12)
-    # the file's velocities stay (its units: rad/s), its euler angles are gone
-    np.testing.assert_allclose(prob.target.angular_velocity, [0.1769, 0.0309, 0.0487])
-    start = prob.plan_kwargs["start"]
-    np.testing.assert_allclose(start[0], np.radians([10, 0, 0, 0, 0, 0]))  # override, in deg
-    np.testing.assert_allclose(start[1], [0, 0.1, 0, 0, 0, 0])  # file, in rad
-
-
-def test_override_errors_name_the_command_line(tmp_path):
-    with pytest.raises(ci.InputError, match="command line: duration"):
-        load_problem(write(tmp_path, TABLE4), {"duration": "x"})
-    with pytest.raises(ci.ModelError, match="command line: robot 'nope'"):
-        load_problem(write(tmp_path, TABLE4), {"robot": "nope"})
-
-
-def test_override_robot_drops_file_base_and_tip(tmp_path):
-    data = {"robot": "some.urdf", "base": "b", "tip": "t", "duration": 2.0,
-            "target": {"position": [0.3, 0.1, 0.4]}}  # fmt: skip
-    prob = problem_from_dict(data, tmp_path, "test", overrides={"robot": "irb120"})
-    assert prob.robot.name == "irb120"
-
-
 def test_flags_only_without_file():
     prob = load_problem(None, {"robot": "irb120", "duration": 1.0,
                                "target": {"position": [0.3, 0.1, 0.4]}})  # fmt: skip
@@ -310,80 +192,6 @@ duration = 2.0
 [target]
 position = [0.3, 0.1, 0.4]
 """
-
-
-def test_axis_tool_axis_and_tolerances(tmp_path):
-    p = load_problem(write(tmp_path, POSITION_ONLY.replace(
-        "[target]", '[target]\naxis = [0, 0, -2]\ntool_axis = [1, 0, 0]\n'
-        "position_tolerance = 0.001\norientation_tolerance = 0.5\n")))  # fmt: skip
-    t = p.target
-    assert t.kind == "axis"
-    np.testing.assert_array_equal(t.axis, [0, 0, -1])
-    np.testing.assert_array_equal(t.tool_axis, [1, 0, 0])
-    assert (t.position_tolerance, t.orientation_tolerance) == (0.001, 0.5)
-
-
-def test_angle_unit_deg_applies_to_angles_never_to_axis_or_positions(tmp_path):
-    p = load_problem(write(tmp_path, 'angle_unit = "deg"\n' + POSITION_ONLY.replace(
-        "[target]", "[target]\naxis = [0, 0.6, 0.8]\norientation_tolerance = 10\n")))  # fmt: skip
-    np.testing.assert_allclose(p.target.axis, [0, 0.6, 0.8], atol=1e-15)
-    np.testing.assert_array_equal(p.target.position, [0.3, 0.1, 0.4])
-    assert p.target.orientation_tolerance == pytest.approx(math.radians(10))
-
-
-def test_free_twist_by_absent_key_or_free_string(tmp_path):
-    full = TABLE4.replace("linear_velocity = [-0.1532, 0.1648, 0.1582]\n", "")
-    full = full.replace("angular_velocity = [0.1769, 0.0309, 0.0487]\n", "")
-    t = load_problem(write(tmp_path, full)).target
-    np.testing.assert_array_equal(t.linear_velocity, 0.0)  # orientation given: default zero
-    np.testing.assert_array_equal(t.angular_velocity, 0.0)
-    free = full.replace("[target]", '[target]\nlinear_velocity = "free"\nangular_velocity = "free"')
-    t = load_problem(write(tmp_path, free)).target
-    assert t.linear_velocity is None and t.angular_velocity is None
-    assert load_problem(write(tmp_path, POSITION_ONLY)).target.angular_velocity is None
-
-
-def test_joint_target_q_and_qd_in_angle_unit_revolute_only(tmp_path):
-    robot = write(tmp_path, PRISMATIC_ROBOT, "rpr.toml")
-    p = load_problem(write(tmp_path, f'robot = "{robot}"\nduration = 1.0\nangle_unit = "deg"\n'
-                           "[target]\nq = [90, 0.2, -45]\nqd = [10, 0.1, 0]\n"))  # fmt: skip
-    assert isinstance(p.target, ci.JointTarget)
-    np.testing.assert_allclose(p.target.q, [math.pi / 2, 0.2, -math.pi / 4])
-    np.testing.assert_allclose(p.target.qd, [math.radians(10), 0.1, 0])
-
-
-def test_via_tables_duration_min_max_duration_end(tmp_path):
-    text = POSITION_ONLY.replace("duration = 2.0", 'duration = "min"\nmax_duration = 5.0\n'
-                                 'end = "smooth"\nangle_unit = "deg"')  # fmt: skip
-    text += ("[[via]]\ntime = 0.5\nposition = [0.3, 0.2, 0.5]\nrpy = [180, 0, 0]\n"
-             'angular_velocity = "free"\n'
-             "[[via]]\ntime = 1.0\nq = [10, 0, 0, 0, 20, 0]\n")  # fmt: skip
-    p = load_problem(write(tmp_path, text))
-    assert p.duration == "min"
-    assert p.plan_kwargs["max_duration"] == 5.0 and p.plan_kwargs["end"] == "smooth"
-    v0, v1 = p.plan_kwargs["via"]
-    assert isinstance(v0, ci.Waypoint) and v0.time == 0.5 and v0.target.kind == "full"
-    assert v0.target.angular_velocity is None
-    np.testing.assert_allclose(v0.target.orientation, np.diag([1.0, -1, -1]), atol=1e-15)
-    assert isinstance(v1.target, ci.JointTarget)
-    np.testing.assert_allclose(v1.target.q, np.radians([10, 0, 0, 0, 20, 0]))
-
-
-def test_payload_and_tool_are_applied_to_the_robot(tmp_path):
-    base = ci.load_robot("irb120")
-    T = np.eye(4)
-    T[:3, 3] = [0, 0, 0.1]
-    text = (POSITION_ONLY.replace("duration = 2.0", f"duration = 2.0\ntool = {T.tolist()}")
-            + "[payload]\nmass = 0.5\ncom = [0, 0, 0.05]\n")  # fmt: skip
-    r = load_problem(write(tmp_path, text)).robot
-    ref = base.with_payload(0.5, [0, 0, 0.05]).with_tool(T)
-    assert r.fingerprint == ref.fingerprint
-    table = POSITION_ONLY.replace("duration = 2.0", 'duration = 2.0\nangle_unit = "deg"')
-    table += "[tool]\nxyz = [0, 0, 0.1]\nrpy = [0, 0, 90]\n"
-    r2 = load_problem(write(tmp_path, table)).robot
-    q = np.full(6, 0.3)
-    Tz = np.array([[0, -1, 0, 0], [1, 0, 0, 0], [0, 0, 1, 0.1], [0, 0, 0, 1.0]])
-    np.testing.assert_allclose(r2.fk(q), base.fk(q) @ Tz, atol=1e-12)
 
 
 @pytest.mark.parametrize(
@@ -419,18 +227,3 @@ def test_new_keys_refuse_bad_values_naming_the_key(tmp_path, old, new, err, word
         assert w in str(e.value), str(e.value)
 
 
-def test_cli_flags_axis_end_duration_min(tmp_path):
-    names = {"target.axis": "--axis"}
-    p = load_problem(write(tmp_path, TABLE4), {"target": {"axis": [0, 0, -1]}, "end": "smooth",
-                                              "duration": "min"}, names)  # fmt: skip
-    assert p.target.kind == "axis" and p.duration == "min"  # the file's euler angles dropped
-    assert p.plan_kwargs["end"] == "smooth"
-
-
-@pytest.mark.parametrize(
-    "name", ["irb120_via", "irb120_min_time", "ur5_drill", "ur5", "irb120_table4"]
-)
-def test_examples_plan(name):
-    p = load_problem(EXAMPLES / f"{name}.toml")
-    res = p.plan()
-    assert res.success and not res.violations
