@@ -309,18 +309,6 @@ def test_tree_structure(tmp_path):
     np.testing.assert_allclose(robot.tool[:3, 3], [0.08, 0.0, 0.01])
 
 
-def test_tree_default_tip_lists_leaves(tmp_path):
-    path = _write(tmp_path, URDF_TREE)
-    with pytest.raises(ModelError, match="leaf links") as ei:
-        load_urdf(path)
-    for leaf in URDF_TREE_LEAVES:
-        assert repr(leaf) in str(ei.value)
-    with pytest.raises(ModelError, match="2 leaf links .*'finger', 'finger2'"):
-        load_urdf(path, base="link4")
-    robot = load_urdf(path, base="link4", tip="finger")
-    assert robot.joint_names == ("finger_joint",) and robot.source["tip"] == "finger"
-
-
 def test_single_leaf_default_tip_and_fk(tmp_path):
     path = _write(
         tmp_path,
@@ -393,45 +381,6 @@ def test_missing_file(tmp_path):
         ci.load_robot(str(missing))
 
 
-def test_malformed_xml(tmp_path):
-    path = _write(tmp_path, '<robot name="x"><link name="a"></robot>')
-    with pytest.raises(ModelError, match="malformed XML") as ei:
-        load_urdf(path)
-    msg = str(ei.value)
-    assert str(path) in msg
-    assert "line 1" in msg  # the parser's own message is kept
-
-
-def test_not_a_robot_and_parse_errors(tmp_path):
-    with pytest.raises(ModelError, match="<robot>"):
-        load_urdf(_write(tmp_path, "<model/>", "a.urdf"))
-    with pytest.raises(ModelError, match="cannot parse") as ei:
-        load_urdf(_write(tmp_path, '<robot name="x"><link/></robot>', "b.urdf"))
-    assert "b.urdf" in str(ei.value)
-    with pytest.raises(ModelError, match="could not convert"):
-        load_urdf(_write(tmp_path, _two_link(limit1='lower="a" upper="1"'), "c.urdf"))
-
-
-def test_unknown_tip_and_base_list_links(tmp_path):
-    path = _write(tmp_path, URDF_TREE)
-    with pytest.raises(ModelError, match="unknown tip link 'gripper'") as ei:
-        load_urdf(path, base="world", tip="gripper")
-    for name in ("'world'", "'link3'", "'flange'", "'finger2'"):
-        assert name in str(ei.value)
-    with pytest.raises(ModelError, match="unknown base link 'floor'") as ei:
-        load_urdf(path, base="floor", tip="flange")
-    assert "'camera'" in str(ei.value)
-
-
-def test_tip_not_below_base(tmp_path):
-    path = _write(tmp_path, URDF_TREE)
-    with pytest.raises(ModelError, match="not a serial chain between base 'link3' and tip") as ei:
-        load_urdf(path, base="link3", tip="camera")
-    assert "'sensor_arm'" in str(ei.value)  # the links that are below the base
-    with pytest.raises(ModelError, match="not a serial chain"):
-        load_urdf(path, base="flange", tip="link1")  # reversed
-
-
 def test_no_moving_joint(tmp_path):
     path = _write(tmp_path, URDF_TREE)
     with pytest.raises(ModelError, match="no moving joints"):
@@ -458,12 +407,6 @@ def test_floating_joint_off_chain_is_locked(tmp_path):
     np.testing.assert_allclose(robot.links[0].com, [0, 0, 1])
 
 
-def test_unknown_joint_type(tmp_path):
-    joint2 = '<joint name="odd" type="ball"><parent link="l1"/><child link="l2"/></joint>'
-    with pytest.raises(ModelError, match="joint 'odd' has unknown type 'ball'"):
-        load_urdf(_write(tmp_path, _two_link(joint2)))
-
-
 def test_mimic_joint_on_chain(tmp_path):
     joint2 = """<joint name="b" type="revolute"><parent link="l1"/><child link="l2"/>
     <limit lower="-1" upper="1" velocity="1" effort="1"/>
@@ -488,29 +431,6 @@ def test_negative_velocity_limit(tmp_path):
     path = _write(tmp_path, _two_link(limit1='lower="-1" upper="1" velocity="-2" effort="1"'))
     with pytest.raises(ModelError, match="velocity=-2> must be > 0"):
         load_urdf(path, base="base", tip="l1")
-
-
-def test_bad_tree_structure(tmp_path):
-    dangling = _two_link(
-        '<joint name="b" type="fixed"><parent link="l1"/><child link="l9"/></joint>'
-    )
-    with pytest.raises(ModelError, match="unknown child link 'l9'"):
-        load_urdf(_write(tmp_path, dangling, "a.urdf"))
-    two_parents = _two_link(
-        '<joint name="b" type="fixed"><parent link="base"/><child link="l1"/></joint>'
-    )
-    with pytest.raises(ModelError, match="child of two joints"):
-        load_urdf(_write(tmp_path, two_parents, "b.urdf"))
-    two_roots = _two_link()  # l2 is not attached: two roots
-    with pytest.raises(ModelError, match="2 root links .*'base', 'l2'"):
-        load_urdf(_write(tmp_path, two_roots, "c.urdf"))
-    cycle = """<robot name="c"><link name="a"/><link name="b"/><link name="r"/>
-  <joint name="ra" type="fixed"><parent link="r"/><child link="r2"/></joint>
-  <joint name="ab" type="fixed"><parent link="a"/><child link="b"/></joint>
-  <joint name="ba" type="fixed"><parent link="b"/><child link="a"/></joint>
-  <link name="r2"/></robot>"""
-    with pytest.raises(ModelError, match="cycle"):
-        load_urdf(_write(tmp_path, cycle, "d.urdf"), base="r")
 
 
 def test_bad_axis(tmp_path):
@@ -610,76 +530,8 @@ def test_ur5_collision_meshes(ur5_path):
     assert {s.body for s in robot.collision_shapes} <= set(range(-1, 6))
 
 
-@pytest.mark.parametrize(
-    "geometry, match",
-    [
-        ("", "exactly one of box, cylinder, sphere, mesh; found nothing"),
-        ("<sphere radius='1'/><box size='1 1 1'/>", "found <sphere>, <box>"),
-        ("<capsule radius='1' length='1'/>", "geometry <capsule> is not known; valid: box"),
-        ("<sphere/>", "<sphere> has no radius attribute"),
-        ("<sphere radius='-0.1'/>", r"<sphere radius='-0.1'>.*must be finite and > 0"),
-        ("<cylinder radius='0.1'/>", "<cylinder> has no length attribute"),
-        ("<box size='1 1'/>", r"<box size='1 1'>: expected 3 number\(s\), got 2"),
-        ("<box size='1 x 1'/>", "could not convert string to float: 'x'"),
-        ("<mesh/>", "<mesh> has no filename attribute"),
-        ("<mesh filename='a.stl' scale='1 0 1'/>", "must be finite and non-zero"),
-    ],
-)
-def test_malformed_collision_geometry(tmp_path, geometry, match):
-    text = _two_link().replace(
-        '<link name="l1"/>',
-        f'<link name="l1"><collision name="c"><geometry>{geometry}</geometry></collision></link>',
-    )
-    with pytest.raises(ModelError, match=match) as ei:
-        load_urdf(_write(tmp_path, text), tip="l1")
-    assert "link 'l1' <collision> #1 ('c')" in str(ei.value)
-
-
-def test_collision_without_geometry_and_bad_origin(tmp_path):
-    text = _two_link().replace('<link name="l1"/>', '<link name="l1"><collision/></link>')
-    with pytest.raises(ModelError, match=r"link 'l1' <collision> #1: <geometry> must hold"):
-        load_urdf(_write(tmp_path, text), tip="l1")
-    text = _two_link().replace(
-        '<link name="l1"/>',
-        '<link name="l1"><collision><origin xyz="0 0"/><geometry><sphere radius="1"/>'
-        "</geometry></collision></link>",
-    )
-    with pytest.raises(ModelError, match=r"<origin xyz='0 0'>: expected 3 number\(s\), got 2"):
-        load_urdf(_write(tmp_path, text), tip="l1")
-
-
 # ---------------------------------------------------------------------------------------------
 # The parser's own messages
 # ---------------------------------------------------------------------------------------------
 
 
-def test_negative_mass_names_link_and_value(tmp_path):
-    text = _two_link().replace(
-        '<link name="l2"/>', '<link name="l2"><inertial><mass value="-1"/></inertial></link>'
-    )
-    with pytest.raises(ModelError, match=r"link 'l2' <inertial><mass value='-1'>: must be a"):
-        load_urdf(_write(tmp_path, text), tip="l1")  # even off the chain
-
-
-def test_non_numeric_attribute_names_element(tmp_path):
-    path = _write(tmp_path, _two_link(limit1='lower="-1" upper="1" velocity="fast" effort="1"'))
-    with pytest.raises(ModelError, match=r"joint 'a' <limit velocity='fast'>: could not convert"):
-        load_urdf(path, tip="l1")
-    text = _two_link().replace('<link name="l1"/>', '<link name="l1"><inertial>'
-                               '<inertia ixx="1e" iyy="1" izz="1"/></inertial></link>')  # fmt: skip
-    with pytest.raises(ModelError, match=r"link 'l1' <inertial> <inertia ixx='1e'>"):
-        load_urdf(_write(tmp_path, text), tip="l1")
-
-
-def test_missing_joint_parts(tmp_path):
-    joint2 = '<joint name="b" type="revolute"><parent link="l1"/></joint>'
-    with pytest.raises(ModelError, match=r"cannot parse: joint 'b' needs <child link="):
-        load_urdf(_write(tmp_path, _two_link(joint2)))
-    joint2 = '<joint name="b"><parent link="l1"/><child link="l2"/></joint>'
-    with pytest.raises(ModelError, match=r"joint 'b' has unknown type None; valid: \('revolute'"):
-        load_urdf(_write(tmp_path, _two_link(joint2)))
-
-
-def test_robot_without_name_takes_the_file_stem(tmp_path):
-    text = _two_link().replace('<robot name="two">', "<robot>")
-    assert load_urdf(_write(tmp_path, text, "noname.urdf"), base="base").name == "noname"

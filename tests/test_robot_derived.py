@@ -1,4 +1,5 @@
-"""Robot.with_payload against Pinocchio, Robot.with_tool's FK, their validation and records."""
+"""robot.derived: Robot.with_payload against Pinocchio, Robot.with_tool's FK, their validation
+and records."""
 
 from __future__ import annotations
 
