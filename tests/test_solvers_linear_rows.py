@@ -47,14 +47,21 @@ def test_rows_are_the_sampled_derivatives_over_the_limits(seed):
     assert {j for n, j, _ in labels if n == "velocity"} == {0, 2}
     assert {j for n, j, _ in labels if n == "jerk"} == {1, 2}
     assert sum(n == "position" for n, _, _ in labels) == M * K * 3  # every point, every joint
-    # the bounds, tightened by the margin: 10 % of it on the half range, else 1 - margin
+    # the bounds, tightened by the margin: 10 % of it on the half range, else 1 - margin; on
+    # the first interval (t <= T/K) never past the start's own value
     mg, half = spec.margin, 0.5 * (lim.q_max - lim.q_min)
-    for lo_i, hi_i, (name, j, _) in zip(lo, hi, labels):
+    X0, relaxed = traj.start, 0
+    for lo_i, hi_i, (name, j, t) in zip(lo, hi, labels):
         if name == "position":
-            assert (lo_i, hi_i) == pytest.approx((lim.q_min[j] + 0.1 * mg * half[j],
-                                                  lim.q_max[j] - 0.1 * mg * half[j]))  # fmt: skip
+            tight = (lim.q_min[j] + 0.1 * mg * half[j], lim.q_max[j] - 0.1 * mg * half[j])
         else:
-            assert (lo_i, hi_i) == pytest.approx((mg - 1, 1 - mg))
+            tight = (mg - 1, 1 - mg)
+        if t <= 1 / K + 1e-12:
+            x0 = X0[NAMES[name], j] / scale[name][j]
+            relaxed += x0 < tight[0] or x0 > tight[1]
+            tight = (min(tight[0], x0), max(tight[1], x0))
+        assert (lo_i, hi_i) == pytest.approx(tight)
+    assert relaxed > 0  # the random start lies beyond some tightened bound: the rule ran
 
 
 def test_no_acceleration_rows_without_limits_and_the_smooth_end_at_T():
