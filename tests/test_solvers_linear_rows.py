@@ -25,7 +25,7 @@ def rows_for(limits, end="free", seed=0):
     Cx, Cu = point_maps(ORDER, K, dt, fracs)
     gCx, gCu = time_maps(ORDER, K, dt, [T])
     rng = np.random.default_rng(seed)
-    X0, U = rng.normal(size=(ORDER, M)), rng.normal(size=(K, M))
+    X0, U = 3 * rng.normal(size=(ORDER, M)), rng.normal(size=(K, M))  # some beyond a bound
     out = linear_rows(limits, spec, times, end, X0, Cx, Cu, gCx[:, 0], gCu[:, 0])
     return spec, Trajectory(T, X0, U), U, out
 
