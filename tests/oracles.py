@@ -2,7 +2,8 @@
 tr), plain-numpy DH forward kinematics (any DH table; the IRB-120 reference table), Pinocchio
 models (the IRB-120 by hand from the reference JSON, any DH table, a URDF chain reduced to the
 robot's joints, with a payload), SciPy's quintic. The witnessed random targets (the witness
-rule) have one home, ``benchmarks/random_targets.py``, re-exported here for the tests.
+rule) and the elementary transforms have one home each in ``benchmarks/`` (``random_targets.py``,
+``transforms.py``), re-exported here for the tests.
 
 Pinocchio is imported inside the builders: it is an optional test-only dependency, and the
 tests that need it skip without it (``pytest.importorskip``)."""
@@ -10,7 +11,6 @@ tests that need it skip without it (``pytest.importorskip``)."""
 from __future__ import annotations
 
 import json
-import math
 import sys
 from pathlib import Path
 
@@ -22,6 +22,7 @@ if str(BENCH) not in sys.path:
     sys.path.insert(0, str(BENCH))
 
 from random_targets import witnessed_targets  # noqa: E402
+from transforms import rx, rz, tr  # noqa: E402
 
 DATA = Path(__file__).resolve().parent / "data"  # every test input lives in the repository
 REFERENCE = DATA / "irb120_reference.json"
@@ -30,25 +31,6 @@ UR5 = DATA / "ur5.urdf"
 __all__ = ["DATA", "REFERENCE", "UR5", "PinIRB120", "dh_rows", "numpy_dh_fk", "numpy_fk",
            "pin_dh", "pin_q", "pin_reduced", "pin_urdf_rnea", "pin_v", "pin_with_payload",
            "quintic_bpoly", "rx", "rz", "tr", "witnessed_targets"]  # fmt: skip
-
-
-def rx(a: float) -> np.ndarray:
-    """Homogeneous rotation about x by ``a`` [rad], written out."""
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[1, 0, 0, 0], [0, c, -s, 0], [0, s, c, 0], [0, 0, 0, 1.0]])
-
-
-def rz(a: float) -> np.ndarray:
-    """Homogeneous rotation about z by ``a`` [rad], written out."""
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[c, -s, 0, 0], [s, c, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1.0]])
-
-
-def tr(x: float = 0.0, y: float = 0.0, z: float = 0.0) -> np.ndarray:
-    """Homogeneous translation."""
-    T = np.eye(4)
-    T[:3, 3] = x, y, z
-    return T
 
 
 def dh_rows() -> list[dict]:

@@ -3,36 +3,14 @@ oracle (torques, pose, twist), exact ∫jerk² and the dense limit check at 1 kH
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from random_targets import dense_grid, dense_ratios, quintic_eval, witnessed_targets
+from transforms import rx, rz, tr
 
 import casadi_interp as ci
 from casadi_interp import verify
 
 from .common import RATE, RATE_RTOL, ROBOTS, load
-
-
-# the elementary homogeneous transforms, written out here: the judge stays independent of the
-# library (and benchmarks import nothing from tests/)
-def rx(a: float) -> np.ndarray:
-    """Homogeneous rotation about x by ``a`` [rad]."""
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[1, 0, 0, 0], [0, c, -s, 0], [0, s, c, 0], [0, 0, 0, 1.0]])
-
-
-def rz(a: float) -> np.ndarray:
-    """Homogeneous rotation about z by ``a`` [rad]."""
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[c, -s, 0, 0], [s, c, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1.0]])
-
-
-def tr(x: float = 0.0, y: float = 0.0, z: float = 0.0) -> np.ndarray:
-    """Homogeneous translation [m]."""
-    T = np.eye(4)
-    T[:3, 3] = x, y, z
-    return T
 
 
 def _se3(pin, T):
