@@ -23,7 +23,6 @@ from ..errors import SolverError
 from ..goal import GoalSpec
 from ..integrator import point_maps, time_maps
 from ..problem import _gauss_legendre
-from ..robot.rnea import inverse_dynamics
 from . import sqp_core
 from .base import SolveReport
 from .linear_rows import Block, first_interval, linear_rows
@@ -265,10 +264,11 @@ class SqpBackend:
         return ctx
 
     def start_torque(self, X0) -> np.ndarray:
-        """τ at the start state X0 (order, dof), numpy RNEA."""
+        """τ at the start state X0 (order, dof): the robot's CasADi RNEA (~0.1 ms; the numpy
+        one takes ~1 ms, once per solve)."""
         z = np.zeros(self.m)
-        return inverse_dynamics(self.robot, X0[0], X0[1] if self.n >= 2 else z,
-                                X0[2] if self.n >= 3 else z)[0]  # fmt: skip
+        return np.asarray(self.robot.symbolic["inverse_dynamics"](
+            X0[0], X0[1] if self.n >= 2 else z, X0[2] if self.n >= 3 else z)).ravel()
 
     def maps_ctx(self, X0, gp, Cx, Cu, gCx, gCu, lin=None, tau0=None) -> dict:
         """The rows' context from the point maps (Cx, Cu) and the goal-time maps (gCx, gCu):
