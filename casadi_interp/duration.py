@@ -110,35 +110,42 @@ FINE_MARGIN = 0.005
 def free_time_min(planner: Planner, case: Case, max_duration: float, t_start: float,
                   raise_on_failure: bool) -> PlanResult:  # fmt: skip
     """T as a decision variable: bracket a first duration T_b that the fast attempts plan
-    (growing 1.25× from the velocity bound), then descend from its plan with the free-time
-    SQP (:mod:`casadi_interp.solvers.free_time`), on the limits with a 0.5 % margin, else
-    the default one. What is guaranteed: the T returned works
-    (dense check); it is a local minimum of the free-time NLP up to the early stop; the
-    tests check that the full planner fails at 0.98·T* on Table IV."""
+    (growing 1.25× from the velocity bound); plan each other IK branch of the target at
+    1.25·T_b; descend from every one of these plans with the free-time SQP
+    (:mod:`casadi_interp.solvers.free_time`; on the limits with a 0.5 % margin, else the
+    default one) and keep the shortest. The descent cannot change the arm's end configuration,
+    hence the branches. What is guaranteed: the T returned works (dense check) and is a local
+    minimum of the free-time NLP up to the early stop; it is not a global minimum (the
+    benchmark counts how often a plain plan at 0.98·T* still succeeds)."""
     lower = max(0.05, velocity_bound(planner, case, max_duration))
     found = shortest_duration(planner, case, lower=lower / 1.25, upper=max_duration,
                               rel_tol=1.0, budget=60.0)  # fmt: skip
     if found is None:
         return _no_plan(planner, case, max_duration, t_start, raise_on_failure)
     T_b, cand_b = found
-    best: tuple[float, Candidate] | None = None
     spec = cand_b.attempt.spec
     split = 1 if planner._intervals_given else -(-MIN_TIME_INTERVALS // spec.intervals)
     k = spec.intervals * split
-    # the bracketing plan on k·split intervals: the same trajectory, each interval split
-    U = np.repeat(cand_b.report.x.reshape(spec.intervals, -1), split, axis=0)
     # first the case's own constraint points with the fine margin (cheap), then the points
     # of the attempt that planned T_b (maybe the dense one) with the default margin
     tries = [dataclasses.replace(case.spec, intervals=k, margin=FINE_MARGIN),
              dataclasses.replace(spec, intervals=k)]  # fmt: skip
-    for fine in tries:
-        hit = _descend(planner, case, fine, T_b, U)
-        if hit is not None and hit[0] < T_b:
-            best = hit
-            how = (f"free-time SQP from the plan at {T_b:.4g} s on {k} intervals,"
-                   f" {hit[1].report.iterations} iterations, margin {fine.margin:g},"
-                   f" {fine.constraint_points} points per interval")  # fmt: skip
-            break
+    best: tuple[float, Candidate] | None = None
+    how = ""
+    for T0, cand in [(T_b, cand_b), *_branch_plans(planner, case, cand_b, T_b * 1.25,
+                                                    max_duration)]:  # fmt: skip
+        s0 = cand.attempt.spec
+        # the plan on k intervals: the same trajectory, each interval split
+        U = np.repeat(cand.report.x.reshape(s0.intervals, -1), k // s0.intervals, axis=0)
+        for fine in tries:
+            hit = _descend(planner, case, fine, T0, U)
+            if hit is not None and hit[0] < T0:
+                if best is None or hit[0] < best[0]:
+                    best = hit
+                    how = (f"free-time SQP from the plan at {T0:.4g} s on {k} intervals,"
+                           f" {hit[1].report.iterations} iterations, margin {fine.margin:g},"
+                           f" {fine.constraint_points} points per interval")  # fmt: skip
+                break
     if best is None:  # the descent found nothing shorter that passes: the bisection instead
         return bisect_min_time(planner, case, max_duration, t_start, raise_on_failure)
     T, cand = best
@@ -149,6 +156,33 @@ def free_time_min(planner: Planner, case: Case, max_duration: float, t_start: fl
                record(cand, time.perf_counter() - t_start)]  # fmt: skip
     return make_result(planner, c, cand, records, time.perf_counter() - t_start,
                        planner.build_time, raise_on_failure)  # fmt: skip
+
+
+def _branch_plans(planner: Planner, case: Case, cand_b: Candidate, T: float,
+                  max_duration: float,
+                  branches: int = 3) -> list[tuple[float, Candidate]]:  # fmt: skip
+    """Plans at T [s] (the fast SQP attempt, steered to each of the nearest ``branches`` IK
+    solutions whose configuration differs from ``cand_b``'s end) that pass the dense check."""
+    if T > max_duration:
+        return []
+    robot, s = planner.robot, cand_b.attempt.spec
+    q_end = cand_b.trajectory.state(cand_b.trajectory.duration)[0]
+    sols = seed.ik_solutions(robot, case.target, rng(7), q_ref=case.X0[0]) or []
+    c = Case(case.X0, case.target, T, s, case.via, case.collision)
+    attempt = Attempt("reach/ik-seeded (minimum time)", s, Seed.IK, SQP)
+    out = []
+    for q_star in sols[:branches]:
+        if np.max(np.abs(q_star - q_end)) < 1e-3:
+            continue  # the bracketing plan's own branch
+        end = np.zeros_like(case.X0)
+        end[0] = q_star
+        if s.order >= 2:
+            end[1] = seed.goal_velocity(robot, q_star, case.target)
+        guess = seed.steer_controls(s.order, s.intervals, case.X0, end, T).ravel()
+        cand = planner._run(attempt, c, [guess])
+        if cand.check.ok:
+            out.append((T, cand))
+    return out
 
 
 def _descend(planner: Planner, case: Case, spec, T0: float,
