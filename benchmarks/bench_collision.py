@@ -55,16 +55,6 @@ OBSTACLES = [col.Box((0.45, -0.30, 0.10), (0.2, 0.2, 0.2)), col.Sphere((0.3, 0.3
 
 
 # ---- the cases ------------------------------------------------------------------------------
-def floor_start(robot: ci.Robot) -> np.ndarray:
-    """q = 0 if it keeps every link ≥ CLEARANCE above the floor, else ``robot.home``."""
-    for q in (np.zeros(robot.dof), np.asarray(robot.home, float)):
-        inside = np.all(q >= robot.q_min) and np.all(q <= robot.q_max)
-        if inside and col.check(robot, None, q[None], np.zeros(1), floor=True,
-                                clearance=CLEARANCE).ok:  # fmt: skip
-            return q
-    raise ValueError(f"{robot.name}: neither q = 0 nor home clears the floor")
-
-
 def witness_path(q0, qs, t) -> np.ndarray:
     """The witness quintic from rest at q0 to rest at qs in T: q (N, dof) at ``t``."""
     return quintic_eval(quintic_coefficients(q0, qs, np.zeros_like(q0), T), t)[0]
@@ -96,7 +86,7 @@ def cases(robot: ci.Robot, n: int, seed: int, stats: dict) -> list[dict]:
     """``n`` seeded cases {target, q0, qs, sphere}: witnessed, the witness above the floor, a
     blocking sphere placed (see the module docstring). Draws batches of witnesses with the
     seeds seed·1000 + 0, 1, …; ``stats`` gets the counts."""
-    q0 = floor_start(robot)
+    q0 = bc.floor_start(robot, CLEARANCE)
     rng = np.random.default_rng(seed + 1)
     tw = bc.dense_grid(T, 1000.0)
     out: list[dict] = []

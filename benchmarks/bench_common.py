@@ -1,5 +1,6 @@
-"""Shared by bench_fastcore.py and bench_tasks.py: start states, witnesses, an independent check of
-any plan (Pinocchio with the tool, 1 kHz), and the timing statistics (a library, not a script)."""
+"""Shared by bench_fastcore.py, bench_tasks.py and bench_collision.py: start states, witnesses,
+an independent check of any plan (Pinocchio with the tool, 1 kHz), and the timing statistics
+(a library, not a script)."""
 
 from __future__ import annotations
 
@@ -36,6 +37,18 @@ def start_of(robot: ci.Robot) -> np.ndarray:
     zero = np.zeros(robot.dof)
     inside = np.all(zero >= robot.q_min) and np.all(zero <= robot.q_max)
     return zero if inside else np.asarray(robot.home, float)
+
+
+def floor_start(robot: ci.Robot, clearance: float = 0.01) -> np.ndarray:
+    """q = 0 if it is within the limits and keeps every link ≥ ``clearance`` [m] above the
+    floor (the library's exact check), else ``robot.home`` (the UR5's wrist is 5.5 cm below
+    z = 0 at q = 0)."""
+    for q in (np.zeros(robot.dof), np.asarray(robot.home, float)):
+        inside = np.all(q >= robot.q_min) and np.all(q <= robot.q_max)
+        if inside and collision.check(robot, None, q[None], np.zeros(1), floor=True,
+                                      clearance=clearance).ok:  # fmt: skip
+            return q
+    raise ValueError(f"{robot.name}: neither q = 0 nor home clears the floor")
 
 
 def witnesses(robot: ci.Robot, n: int, seed: int, duration: float = 2.0, vfrac: float = 0.1):
