@@ -97,7 +97,9 @@ def bisect_min(planner, target, q0, rel=0.01, abs_tol=0.005):
     return hi, plans
 
 
-def run_robot(rname, n, seed, n_bisect, rows, progress, deadline):
+def run_robot(rname, n, seed, n_bisect, rows, extras, progress, deadline):
+    """Plans every feature on ``n`` cases into ``rows``; the robot's start, bisection cases and
+    any cut go into a dict appended to ``extras`` at once (partial writes include them)."""
     robot = ci.load_robot(rname)
     oracle, q0 = bc.Oracle(robot), bc.floor_start(robot, CLEARANCE)
     planner = ci.Planner(robot)
@@ -115,6 +117,7 @@ def run_robot(rname, n, seed, n_bisect, rows, progress, deadline):
     counter = Counter()
     start = "q = 0" if not np.any(q0) else "home " + str(np.round(q0, 3).tolist())
     extra = {"robot": rname, "draws": st["draws"], "bisect": [], "start": start}
+    extras.append(extra)
     for i, (_, qs, _) in enumerate(wits):
         if time.perf_counter() > deadline:
             extra["cut"] = i
@@ -193,7 +196,6 @@ def run_robot(rname, n, seed, n_bisect, rows, progress, deadline):
         rows.append(row)
         progress()
     ci_duration.feasible = counter._f
-    return extra
 
 
 def summary(rows, rname, bisect=()):
@@ -361,7 +363,7 @@ def main(argv=None) -> int:
                 print(f"{rname}: {len(rows)} rows, {time.perf_counter() - t0:.0f} s", flush=True)
                 write()
 
-            extras.append(run_robot(rname, a.n, a.seed, a.bisect, rows, progress, deadline))
+            run_robot(rname, a.n, a.seed, a.bisect, rows, extras, progress, deadline)
         state = "complete"
         write()
     except KeyboardInterrupt:
