@@ -68,14 +68,16 @@ def witness_states(robot, q0, qs, times):
 
 def place_sphere(robot, rng, q0, qs, p_mid):
     """A sphere near the witness's midpoint flange position, ≥ 3 cm clear of the start and goal
-    configurations (library's exact check), or None after 50 draws."""
+    configurations (library's exact check; the floor is not part of it: the start and the
+    witness clear it by CLEARANCE, and the UR5's home is only 3.9 cm above it), or None after
+    50 draws."""
     for _ in range(50):
         r = rng.uniform(0.04, 0.08)
         d = rng.normal(size=3)
         c = p_mid + d / np.linalg.norm(d) * rng.uniform(0.0, 0.12)
         s = ci.Sphere(c, r)
         ends = bc.collision.check(robot, None, np.array([q0, qs]), np.array([0.0, T]),
-                                  obstacles=[s], floor=True, clearance=0.04)  # fmt: skip
+                                  obstacles=[s], clearance=0.04)  # fmt: skip
         if not ends.violations and np.linalg.norm(c) > r + 0.1:
             return s
     return None
