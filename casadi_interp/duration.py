@@ -105,6 +105,9 @@ def _no_plan(planner: Planner, case: Case, max_duration: float, t_start: float,
 #: fixed-T default 2 % (k = 24 short intervals overshoot little between points); a plan that
 #: fails the dense check is descended again with the default margin
 FINE_MARGIN = 0.005
+#: the tightness check of duration="min": a fresh fixed-T plan at TIGHT·T* must fail
+TIGHT = 0.99
+CHECK_ITERATIONS = 40
 
 
 def free_time_min(planner: Planner, case: Case, max_duration: float, t_start: float,
@@ -148,6 +151,19 @@ def free_time_min(planner: Planner, case: Case, max_duration: float, t_start: fl
                 break
     if best is None:  # the descent found nothing shorter that passes: the bisection instead
         return bisect_min_time(planner, case, max_duration, t_start, raise_on_failure)
+    # the descent stops on a degenerate vertex short of the minimum: a fresh fixed-T solve at
+    # 0.99·T* (steered to the same end state, the smooth objective) often still plans; then
+    # descend again from there, until that solve fails (T* within 1 % of what it finds)
+    for _ in range(4):
+        T_try = TIGHT * best[0]
+        fresh = _steered(planner, case, best[1], T_try, tries[0])
+        if fresh is None:
+            how += f"; a fresh plan at {TIGHT:g}·T* failed"
+            break
+        hit = _descend(planner, case, tries[0], T_try, fresh.trajectory.controls) or (T_try,
+                                                                                     fresh)
+        best = min(hit, (T_try, fresh), key=lambda h: h[0])
+        how += f"; re-descended from a fresh plan at {T_try:.4g} s"
     T, cand = best
     spec = dataclasses.replace(case.spec, intervals=cand.attempt.spec.intervals)
     c = Case(case.X0, case.target, T, spec, case.via, case.collision)
@@ -156,6 +172,29 @@ def free_time_min(planner: Planner, case: Case, max_duration: float, t_start: fl
                record(cand, time.perf_counter() - t_start)]  # fmt: skip
     return make_result(planner, c, cand, records, time.perf_counter() - t_start,
                        planner.build_time, raise_on_failure)  # fmt: skip
+
+
+def _steered(planner: Planner, case: Case, best: Candidate, T: float,
+             spec) -> Candidate | None:  # fmt: skip
+    """The fixed-T SQP at T [s] on ``spec`` (the default margin), from a minimum-jerk guess
+    steered to ``best``'s end state: its plan if it passes the dense check."""
+    s = dataclasses.replace(spec, margin=case.spec.margin)
+    end = best.trajectory.state(best.trajectory.duration)
+    end[2:] = 0.0
+    guess = seed.steer_controls(s.order, s.intervals, case.X0, end, T).ravel()
+    c = Case(case.X0, case.target, T, s, (), case.collision)
+    built = planner._build(s, SQP)
+    p = c.params(built)
+    # a check, not the plan: 40 iterations (where it plans it converges in ~10–30; a failure
+    # otherwise runs the SQP's 100 in elastic mode, ~1 s on 24 intervals)
+    rep = built.backend.solve(guess, p, max_iter=CHECK_ITERATIONS)  # type: ignore[call-arg]
+    traj = Trajectory(T, case.X0, rep.x.reshape(s.intervals, -1), robot=planner.robot)
+    chk = c.check(traj, planner.robot)
+    if not chk.ok:
+        return None
+    attempt = Attempt("reach/steered (minimum time)", s, Seed.IK, SQP)
+    return Candidate(attempt, rep, traj, chk, loss_of(built, rep.x, p),
+                     objective_of(built, rep.x, p))  # fmt: skip
 
 
 def _branch_plans(planner: Planner, case: Case, cand_b: Candidate, T: float,

@@ -13,6 +13,7 @@ Gauss–Newton on the end residual.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 
 import casadi as ca
@@ -317,10 +318,12 @@ class SqpBackend:
             return float(r[:12] @ r[:12] + extra @ extra)
         return float(loss[0])
 
-    def solve(self, x0: np.ndarray, p: np.ndarray) -> SolveReport:
+    def solve(self, x0: np.ndarray, p: np.ndarray, max_iter: int | None = None) -> SolveReport:
+        """Solve from x0 with parameters p (``max_iter``: this call's iteration limit)."""
         t0 = time.perf_counter()
         k, m = self.k, self.m
         ctx = self._ctx(p)
+        opts = self.opts if max_iter is None else dataclasses.replace(self.opts, max_iter=max_iter)
         paper = self.spec.formulation == "paper"
 
         def evaluate(x, jac=True, lam=None):
@@ -350,7 +353,7 @@ class SqpBackend:
         lo = np.concatenate([b.lo for b in blocks])
         hi = np.concatenate([b.hi for b in blocks])
         try:
-            res = sqp_core.solve(evaluate, x0, lo, hi, self.opts)
+            res = sqp_core.solve(evaluate, x0, lo, hi, opts)
         except (ValueError, np.linalg.LinAlgError) as e:
             return SolveReport(x=np.asarray(x0, float), status="solver_error", solved=False,
                                iterations=0, solve_time=time.perf_counter() - t0,
