@@ -1,6 +1,6 @@
 """Minimum time on the paper's Table IV: duration="min" against plain bisection, in one process.
 
-    python benchmarks/bench_mintime.py [--runs 5]
+    python benchmarks/bench_mintime.py [--runs 5] [--n 10]
 
 Table IV (IRB-120, start and target of the paper, full pose and twist). For each method: T*,
 the median wall time over --runs (each run a fresh plan call; built problems are cached
@@ -11,6 +11,10 @@ velocity) and whether a plain plan at 0.98·T* on the same intervals fails.
 - the same search forced to bisect (casadi_interp.duration.bisect_min_time) at k = 6;
 - plain bisection of [0.3 s, 2 s] with full default plans, at k = 6 and at k = 24 (the
   baseline, implemented here), to 1 % or 5 ms.
+
+Then --n witnessed random targets per robot (IRB-120 from q = 0, UR5 from home; full pose and
+twist, seed 0): T*, the time of duration="min", and whether a plain plan (the full planner) on
+T*'s intervals still plans at 0.98·T* and at 0.99·T* (it should not: T* within 1 %).
 
 Issue #12's target: T* <= 1.0 s "in about a second" (Drake's trajectory optimisation found
 0.933 s in 11–116 s, 1.03× over its torque limit between samples).
@@ -27,6 +31,9 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_common import floor_start  # noqa: E402
+from random_targets import witnessed_targets  # noqa: E402
 
 import casadi_interp as ci  # noqa: E402
 from casadi_interp import duration  # noqa: E402
@@ -70,6 +77,7 @@ def forced_bisection(robot, target):
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--runs", type=int, default=5)
+    ap.add_argument("--n", type=int, default=10, help="random cases per robot")
     a = ap.parse_args(argv)
     robot, target = ci.load_robot("irb120"), ci.paper_target()
     methods = {
@@ -95,7 +103,28 @@ def main(argv=None) -> int:
         print(f"{name:26s} ok {res.success!s:5s} T* {T:.4f} s  k {k:2d}  median {med:6.2f} s"
               f" ({med / base:4.1f}× duration=\"min\")  max τ/τmax {tau:.4f}  max q̇/vmax"
               f" {vel:.4f}  plan at 0.98 T* fails: {not short.success}", flush=True)
+    for name in ("irb120", "ur5"):
+        random_cases(ci.load_robot(name), a.n)
     return 0
+
+
+def random_cases(robot, n: int) -> None:
+    q0 = floor_start(robot, 0.01)
+    planner = ci.Planner(robot)
+    times, Ts, still = [], [], {0.98: 0, 0.99: 0}
+    for tg, _, _ in witnessed_targets(robot, n, seed=0, start=q0):
+        t0 = time.perf_counter()
+        res = planner.plan(tg, "min", q0=q0, raise_on_failure=False)
+        times.append(time.perf_counter() - t0)
+        T, k = res.problem["duration"], res.problem["intervals"]
+        Ts.append(T)
+        for f in still:
+            still[f] += ci.plan(robot, tg, f * T, q0=q0, intervals=k,
+                                raise_on_failure=False).success  # fmt: skip
+    print(f"{robot.name}: {n} random cases, T* median {np.median(Ts):.3f} s (range"
+          f" {min(Ts):.2f}–{max(Ts):.2f}); duration=\"min\" median {np.median(times):.2f} s,"
+          f" p95 {np.percentile(times, 95):.2f} s, max {max(times):.2f} s; a plain plan still"
+          f" plans at 0.98·T* on {still[0.98]}/{n}, at 0.99·T* on {still[0.99]}/{n}", flush=True)
 
 
 if __name__ == "__main__":
