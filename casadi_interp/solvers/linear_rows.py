@@ -1,12 +1,16 @@
-"""The dense SQP's rows that are linear in the controls U: joint position, velocity,
-acceleration and jerk limits at the constraint points (eq. 13, with the margin) and the
-smooth end; and the generic row block every family of rows is returned as."""
+"""The dense SQP's parts that are linear in the controls U: joint position, velocity,
+acceleration and jerk limits at the constraint points (eq. 13, with the margin), the smooth
+end, the smoothness objective's residuals (an exact quadratic in U); and the generic row block
+every family of rows is returned as."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
 import numpy as np
+
+from ..integrator import point_maps
+from ..problem import _gauss_legendre
 
 
 @dataclass
@@ -72,3 +76,13 @@ def linear_rows(limits, spec, times, end: str, X0, Cx, Cu, CxT, CuT, labels: boo
 def first_interval(times, intervals: int) -> np.ndarray:
     """Which constraint points (times as fractions of T) lie on the first interval."""
     return np.asarray(times, float) <= 1.0 / intervals + 1e-12
+
+
+def quadratic_objective(spec, X0, dt: float):
+    """S(U) = Σ W (Gx X0 + Gq U)² over Gauss–Legendre nodes (exact: the integrand is a
+    polynomial of degree 2(n − r) per interval): (Gx X0, Gq, W)."""
+    n, k = spec.order, spec.intervals
+    r = {"jerk": min(3, n), "jounce": n, "acceleration": min(2, n)}[spec.smoothness]
+    nodes, weights = _gauss_legendre(n + 1)
+    Cx, Cu = point_maps(n, k, dt, nodes)
+    return Cx[r] @ X0, Cu[r], np.tile(weights * dt, k)

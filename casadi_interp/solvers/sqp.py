@@ -23,10 +23,9 @@ from ..codegen.build import compiled_functions
 from ..errors import SolverError
 from ..goal import GoalSpec
 from ..integrator import point_maps, time_maps
-from ..problem import _gauss_legendre
 from . import sqp_core
 from .base import SolveReport
-from .linear_rows import Block, first_interval, linear_rows
+from .linear_rows import Block, first_interval, linear_rows, quadratic_objective
 
 
 class SqpBackend:
@@ -187,14 +186,6 @@ class SqpBackend:
         return linear_rows(self.robot.limits, self.spec, self.times, self.end, X0, Cx, Cu,
                            CxT, CuT, labels)  # fmt: skip
 
-    def _objective(self, X0, dt):
-        """S(U) = Σ W (Gx X0 + Gq U)² over Gauss–Legendre nodes: (Gx X0, Gq, W)."""
-        n, k = self.n, self.k
-        r = {"jerk": min(3, n), "jounce": n, "acceleration": min(2, n)}[self.spec.smoothness]
-        nodes, weights = _gauss_legendre(n + 1)
-        Cx, Cu = point_maps(n, k, dt, nodes)
-        return Cx[r] @ X0, Cu[r], np.tile(weights * dt, k)
-
     def blocks(self, x, ctx, jac=True):
         """Every constraint block at x (vec U); ctx holds the per-call maps. Without jac the
         nonlinear blocks' Jacobians are None (line-search trial points)."""
@@ -260,7 +251,7 @@ class SqpBackend:
         gCx, gCu = time_maps(n, k, dt, np.r_[T, times])  # the final goal first, then vias
         ctx = self.maps_ctx(X0, gp, Cx, Cu, gCx, gCu)
         if self.spec.formulation != "paper":
-            ox, Gq, W = self._objective(X0, dt)
+            ox, Gq, W = quadratic_objective(self.spec, X0, dt)
             ctx["quad"] = (ox, Gq, W, np.kron(2 * Gq.T @ (W[:, None] * Gq), np.eye(m)))
         return ctx
 
