@@ -135,6 +135,16 @@ def rng(i: int) -> np.random.Generator:
 
 
 
+def candidate(robot: Robot, built: Built, attempt: Attempt, case: Case, p: np.ndarray,
+              rep: SolveReport) -> Candidate:
+    """The solve ``rep`` of ``attempt`` for ``case`` (parameters p) as a Candidate: its exact
+    trajectory, the dense check, the paper's loss and the attempt's objective."""
+    U = rep.x.reshape(attempt.spec.intervals, robot.dof)
+    traj = Trajectory(case.T, case.X0, U, robot=robot)
+    return Candidate(attempt, rep, traj, case.check(traj, robot), loss_of(built, rep.x, p),
+                     objective_of(built, rep.x, p))  # fmt: skip
+
+
 def loss_of(built: Built, x: np.ndarray, p: np.ndarray) -> float:
     """The paper's loss (eq. 12, Euler angles modulo 2π); for other goals Σ residual²."""
     if isinstance(built.problem, Problem):

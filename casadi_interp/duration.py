@@ -10,12 +10,12 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from . import seed
-from .attempt import SQP, Attempt, Candidate, Case, Seed, loss_of, objective_of, record, rng
+from .attempt import SQP, Attempt, Candidate, Case, Seed, candidate, record, rng
 from .outcome import make_result
 from .result import AttemptRecord, PlanResult
+from .seeding import branch_guess
 from .solvers.free_time import descend
 from .task import MIN_TIME_INTERVALS
-from .trajectory import Trajectory
 
 if TYPE_CHECKING:
     from .planner import Planner
@@ -160,9 +160,8 @@ def free_time_min(planner: Planner, case: Case, max_duration: float, t_start: fl
         if fresh is None:
             how += f"; a fresh plan at {TIGHT:g}·T* failed"
             break
-        hit = _descend(planner, case, tries[0], T_try, fresh.trajectory.controls) or (T_try,
-                                                                                     fresh)
-        best = min(hit, (T_try, fresh), key=lambda h: h[0])
+        hit = _descend(planner, case, tries[0], T_try, fresh.trajectory.controls)
+        best = hit if hit is not None and hit[0] < T_try else (T_try, fresh)
         how += f"; re-descended from a fresh plan at {T_try:.4g} s"
     T, cand = best
     spec = dataclasses.replace(case.spec, intervals=cand.attempt.spec.intervals)
@@ -188,13 +187,9 @@ def _steered(planner: Planner, case: Case, best: Candidate, T: float,
     # a check, not the plan: 40 iterations (where it plans it converges in ~10–30; a failure
     # otherwise runs the SQP's 100 in elastic mode, ~1 s on 24 intervals)
     rep = built.backend.solve(guess, p, max_iter=CHECK_ITERATIONS)  # type: ignore[call-arg]
-    traj = Trajectory(T, case.X0, rep.x.reshape(s.intervals, -1), robot=planner.robot)
-    chk = c.check(traj, planner.robot)
-    if not chk.ok:
-        return None
     attempt = Attempt("reach/steered (minimum time)", s, Seed.IK, SQP)
-    return Candidate(attempt, rep, traj, chk, loss_of(built, rep.x, p),
-                     objective_of(built, rep.x, p))  # fmt: skip
+    cand = candidate(planner.robot, built, attempt, c, p, rep)
+    return cand if cand.check.ok else None
 
 
 def _branch_plans(planner: Planner, case: Case, cand_b: Candidate, T: float,
@@ -213,12 +208,7 @@ def _branch_plans(planner: Planner, case: Case, cand_b: Candidate, T: float,
     for q_star in sols[:branches]:
         if np.max(np.abs(q_star - q_end)) < 1e-3:
             continue  # the bracketing plan's own branch
-        end = np.zeros_like(case.X0)
-        end[0] = q_star
-        if s.order >= 2:
-            end[1] = seed.goal_velocity(robot, q_star, case.target)
-        guess = seed.steer_controls(s.order, s.intervals, case.X0, end, T).ravel()
-        cand = planner._run(attempt, c, [guess])
+        cand = planner._run(attempt, c, [branch_guess(robot, c, q_star)])
         if cand.check.ok:
             out.append((T, cand))
     return out
@@ -229,18 +219,12 @@ def _descend(planner: Planner, case: Case, spec, T0: float,
     """The free-time SQP on ``spec``'s rows from the plan U0 (k, m) at T0 [s]: (T, its plan)
     if the plan passes the dense check."""
     built = planner._build(spec, SQP)
-    k, m = spec.intervals, planner.robot.dof
     p = Case(case.X0, case.target, T0, spec, (), case.collision).params(built)
     sol = descend(built.backend, p, T0, U0, max_iter=40)  # type: ignore[arg-type]
     c = Case(case.X0, case.target, sol.T, spec, (), case.collision)
-    traj = Trajectory(sol.T, case.X0, sol.report.x.reshape(k, m), robot=planner.robot)
-    chk = c.check(traj, planner.robot)
-    if not chk.ok:
-        return None
-    x, p = sol.report.x, c.params(built)
     attempt = Attempt("reach/minimum-time", spec, Seed.PREVIOUS, SQP)
-    return sol.T, Candidate(attempt, sol.report, traj, chk, loss_of(built, x, p),
-                            objective_of(built, x, p))  # fmt: skip
+    cand = candidate(planner.robot, built, attempt, c, c.params(built), sol.report)
+    return (sol.T, cand) if cand.check.ok else None
 
 
 def bisect_min_time(planner: Planner, case: Case, max_duration: float, t_start: float,

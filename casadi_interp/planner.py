@@ -36,8 +36,7 @@ from .attempt import (
     Case,
     Seed,
     build,
-    loss_of,
-    objective_of,
+    candidate,
     record,
     with_report,
 )
@@ -51,7 +50,6 @@ from .robot.model import Robot
 from .seeding import Seeders
 from .solvers import check_solver
 from .target import JointTarget, Target, Waypoint, unreachable_reason
-from .trajectory import Trajectory
 
 log = logging.getLogger(__name__)
 
@@ -136,14 +134,10 @@ class Planner(Seeders):
             else:
                 rep = built.backend.solve(x0, p)
             iters, spent = iters + rep.iterations, spent + rep.solve_time
-            U = rep.x.reshape(attempt.spec.intervals, self.robot.dof)
-            traj = Trajectory(case.T, case.X0, U, robot=self.robot)
-            chk = case.check(traj, self.robot)
-            cand = Candidate(attempt, rep, traj, chk, loss_of(built, rep.x, p),
-                             objective_of(built, rep.x, p))  # fmt: skip
+            cand = candidate(self.robot, built, attempt, case, p, rep)
             if best is None or cand.score > best.score:
                 best = cand
-            if chk.ok and self.effort == "fast":
+            if cand.check.ok and self.effort == "fast":
                 break
         if best is None:  # pragma: no cover - at least one guess is run
             raise ValueError("no guess")

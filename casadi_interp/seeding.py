@@ -86,18 +86,12 @@ class Seeders:
         return [best.report.x], 0.0, None, ""
 
     def _ik_seed(self, case: Case, best: Candidate | None):
-        robot, s = self.robot, case.spec
+        robot = self.robot
         sols = seed.ik_solutions(robot, case.target, rng(7), q_ref=case.X0[0])
         if not sols:
             return [], 0.0, None, "no IK solution within limits"
-        guesses = []
-        for q_star in sols[:3]:  # the closest IK branches, one NLP each until success
-            end = np.zeros_like(case.X0)
-            end[0] = q_star
-            if s.order >= 2:
-                end[1] = seed.goal_velocity(robot, q_star, case.target)
-            guesses.append(seed.steer_controls(s.order, s.intervals, case.X0, end, case.T).ravel())
-        return guesses, 0.0, None, ""
+        # the closest IK branches, one NLP each until success
+        return [branch_guess(robot, case, q_star) for q_star in sols[:3]], 0.0, None, ""
 
     def _perturbed(self, built: Built, p: np.ndarray, trials: int = 3,
                    scale: float = 0.3) -> SolveReport:  # fmt: skip
@@ -115,3 +109,14 @@ class Seeders:
         if best is None:  # pragma: no cover - trials >= 1
             raise ValueError("trials must be >= 1")
         return with_report(best[1], iterations=iters, solve_time=spent)
+
+
+def branch_guess(robot, case: Case, q_star: np.ndarray) -> np.ndarray:
+    """vec U of the minimum-jerk motion from the case's start to the IK branch q_star, arriving
+    with the q̇ that meets the goal's twist, on the case's intervals and duration."""
+    s = case.spec
+    end = np.zeros_like(case.X0)
+    end[0] = q_star
+    if s.order >= 2:
+        end[1] = seed.goal_velocity(robot, q_star, case.target)
+    return seed.steer_controls(s.order, s.intervals, case.X0, end, case.T).ravel()

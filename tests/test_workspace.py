@@ -58,9 +58,10 @@ def test_a_sphere_on_the_straight_path_is_avoided(irb):
                               clearance=0.01).violations  # fmt: skip  # it was in the way
 
 
-def test_one_built_problem_serves_obstacles_of_the_same_structure(irb):
+def test_one_built_problem_serves_obstacles_of_the_same_structure(irb, monkeypatch):
     """The obstacles' numbers are NLP parameters: a second sphere elsewhere reuses the built
-    problem (no new build), and each plan keeps clear of its own sphere by brute force."""
+    problem (no back-end is made for it: counted, so a cache eviction cannot hide a build),
+    and each plan keeps clear of its own sphere by brute force."""
     from casadi_interp import attempt
 
     ((target, q_star, _),) = witnessed_targets(irb, 1, seed=21)
@@ -68,10 +69,13 @@ def test_one_built_problem_serves_obstacles_of_the_same_structure(irb):
     planner = ci.Planner(irb)
     spheres = [ci.Sphere(center=irb.fk(f * q_star)[:3, 3], radius=r)
                for f, r in ((0.5, 0.04), (0.35, 0.05))]  # fmt: skip
-    sizes = []
+    made = []
+    make = attempt.make_backend
+    monkeypatch.setattr(attempt, "make_backend", lambda *a, **kw: made.append(1) or make(*a, **kw))
+    builds = []
     for sphere in spheres:
         res = planner.plan(target, 2.0, obstacles=[sphere], clearance=0.01)
-        sizes.append(len(attempt._BUILT))
+        builds.append(len(made))
         worst = min(np.linalg.norm(pts - sphere.center, axis=1).min() - r - sphere.radius
                     for q in res.trajectory.position(np.linspace(0.0, 2.0, 1001))
                     for _, pts, r in _capsule_points(irb, model, q, n=25))  # fmt: skip
@@ -79,7 +83,7 @@ def test_one_built_problem_serves_obstacles_of_the_same_structure(irb):
         unconstrained = ci.plan(irb, target, 2.0)
         assert ci.collision.check(irb, model, unconstrained.trajectory, None, [sphere],
                                   clearance=0.01).violations  # fmt: skip  # in the way
-    assert sizes[1] == sizes[0]  # the second sphere built nothing new
+    assert builds[1] == builds[0]  # the second sphere built nothing new
 
 
 def test_floor_on_table4_says_the_target_itself_is_below_the_floor(irb):
