@@ -9,9 +9,11 @@ import numpy as np
 import pytest
 import tomllib
 
+import casadi_interp as ci
 from casadi_interp.collision import Box, Plane, Sphere
-from casadi_interp.collision.tables import header_lines, parse_workspace
+from casadi_interp.collision.tables import header_lines, parse_workspace, workspace_table
 from casadi_interp.errors import InputError
+from casadi_interp.rotation import rpy_to_matrix
 
 TEXT = """floor = true
 clearance = 0.01
@@ -79,3 +81,28 @@ def test_obstacle_errors_name_the_header_line():
                           {"type": "cone"}]}  # fmt: skip
     with pytest.raises(InputError, match=r"\[\[obstacles\]\] #2 \(line 9\)"):
         parse_workspace(data, "p.toml", lines=[4, 9])
+
+
+def test_workspace_table_is_read_back_by_parse_workspace_for_every_obstacle_kind():
+    """result.json's ``workspace`` is the problem-file tables: writing and parsing them gives
+    the same obstacles (a rotated box, a scaled plane normal, exempt links), floor, radii."""
+    R = rpy_to_matrix([0.3, -0.2, 1.1])
+    kw = {"obstacles": (ci.Sphere((0.1, 0.2, 0.3), 0.05, exempt=("link1",)),
+                        ci.Box((0.4, -0.1, 0.2), (0.1, 0.2, 0.3), rotation=R),
+                        ci.Capsule((0, 0, 1), (0.2, 0, 1), 0.03),
+                        ci.Plane((0, 0, 2.0), 0.4)),
+          "floor": True, "self_collision": True, "clearance": 0.02,
+          "radii": {"link2": 0.07}, "allowed_pairs": (("link1", "link3"),)}  # fmt: skip
+    back = parse_workspace(workspace_table(kw), "test")
+    assert back["floor"] is True and back["self_collision"] is True
+    assert back["clearance"] == 0.02 and back["radii"] == {"link2": 0.07}
+    assert back["allowed_pairs"] == (("link1", "link3"),)
+    sph, box, cap, pla = back["obstacles"]
+    np.testing.assert_array_equal(sph.center, [0.1, 0.2, 0.3])
+    assert sph.radius == 0.05 and sph.exempt == ("link1",)
+    np.testing.assert_array_equal(box.rotation, R)
+    np.testing.assert_array_equal(box.size, [0.1, 0.2, 0.3])
+    np.testing.assert_array_equal(cap.b, [0.2, 0, 1])
+    assert cap.radius == 0.03
+    np.testing.assert_array_equal(pla.normal, [0, 0, 1.0])
+    assert pla.offset == 0.2  # normalised once, not twice

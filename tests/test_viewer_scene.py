@@ -186,7 +186,7 @@ def test_the_plans_own_workspace_is_drawn_by_default(planned_irb120):
     assert plan_scene(ws, samples=3, obstacles=(), floor=False)["obstacles"] == []
     assert plan_scene(res, samples=3)["obstacles"] == [] and not plan_scene(res)["floor"]["checked"]
     saved = result_from_dict(json.loads(json.dumps(result_to_dict(ws), default=repr)))
-    assert plan_scene(saved, samples=3)["obstacles"] == []  # a saved result keeps none
+    assert plan_scene(saved, samples=3)["obstacles"] == [obstacle_dict(far)]  # kept in the file
 
 
 def test_a_spliced_plan_is_drawn_over_its_whole_duration(planned_irb120):

@@ -139,8 +139,12 @@ Obstacle = Plane | Sphere | Box | Capsule
 
 
 def workspace_of(result: Any) -> tuple[tuple, bool | Plane, dict[str, float] | None]:
-    """(obstacles, floor, radii) the plan was made with, read from its final attempt's task
-    (``extras["final_spec"]``; kept in memory, not in a saved result): none when absent."""
+    """(obstacles, floor, radii) the plan was made with: its ``workspace`` (also in a saved
+    result), else its final attempt's task (``extras["final_spec"]``); none when absent."""
+    ws = getattr(result, "workspace", None)
+    if ws:
+        return (tuple(ws.get("obstacles", ())), bool(ws.get("floor", False)),
+                dict(ws["radii"]) if ws.get("radii") else None)  # fmt: skip
     spec = dict(getattr(result, "extras", {}) or {}).get("final_spec")
     task = spec.get("task") if isinstance(spec, Mapping) else None
     coll = getattr(task, "collision", None)

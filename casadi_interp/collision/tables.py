@@ -16,7 +16,7 @@ from .model import link_names
 from .shapes import Box, Capsule, Plane, Sphere
 
 __all__ = ["WORKSPACE_KEYS", "OBSTACLE_FIELDS", "header_lines", "parse_workspace",
-           "check_link_names"]  # fmt: skip
+           "check_link_names", "workspace_table"]  # fmt: skip
 
 WORKSPACE_KEYS = ("obstacles", "floor", "self_collision", "clearance", "radii", "allowed_pairs")
 #: per obstacle type: (required fields, optional fields); lengths in metres, rpy in angle_unit
@@ -144,6 +144,37 @@ def parse_workspace(data: Mapping[str, Any], where: str, angle: float = 1.0,
             raise InputError(f"{where}: allowed_pairs: expected an array of [link, link] pairs,"
                              f" got {pairs!r}")  # fmt: skip
         out["allowed_pairs"] = tuple(tuple(p) for p in pairs)
+    return out
+
+
+def _obstacle_table(ob: Any) -> dict[str, Any]:
+    """One obstacle as a ``[[obstacles]]`` table (the inverse of :func:`_obstacle`)."""
+    kind = next(k for k, c in _CLASSES.items() if isinstance(ob, c))
+    need, opt = OBSTACLE_FIELDS[kind]
+    t: dict[str, Any] = {"type": kind}
+    for key in (*need, *opt):
+        if key == "rpy" or not hasattr(ob, key):
+            continue
+        v = getattr(ob, key)
+        t[key] = list(v) if key == "exempt" else np.asarray(v, float).tolist()
+    if not t.get("exempt"):
+        t.pop("exempt", None)
+    return t
+
+
+def workspace_table(kwargs: Mapping[str, Any]) -> dict[str, Any]:
+    """The workspace keyword arguments of ``plan`` (obstacles, floor, …) as the problem-file
+    tables :func:`parse_workspace` reads back (result.json's ``workspace``)."""
+    out: dict[str, Any] = {}
+    for key, v in kwargs.items():
+        if key == "obstacles":
+            out[key] = [_obstacle_table(ob) for ob in v]
+        elif key == "radii":
+            out[key] = {str(k): float(r) for k, r in dict(v).items()}
+        elif key == "allowed_pairs":
+            out[key] = [list(pair) for pair in v]
+        elif key in WORKSPACE_KEYS:
+            out[key] = v
     return out
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -43,6 +43,8 @@ def make_result(planner: ResultPlanner, case: Case, best: Candidate | None,
                     "solver": planner.solver, "duration": case.T,
                     "start": case.X0.tolist()}  # fmt: skip
     cons = case.paths.constraints if case.paths is not None else ()
+    planned: dict[str, Any] = {"via": case.via,
+               "workspace": case.collision.as_kwargs() if case.collision is not None else {}}
     if best is None:  # no attempt could start: a failed result, not a crash
         U = np.zeros((s.intervals, robot.dof))
         traj = Trajectory(case.T, case.X0, U, robot=robot)
@@ -60,7 +62,8 @@ def make_result(planner: ResultPlanner, case: Case, best: Candidate | None,
             controls=U, trajectory=traj, target=case.target, robot=robot,
             problem=problem_info, errors=errors(chk), max_ratio=chk.max_ratio,
             attempts=tuple(records), dense_samples=chk.n_samples,
-            message=message, constraints=cons, constraint_report=chk.paths)  # fmt: skip
+            message=message, constraints=cons, constraint_report=chk.paths,
+            **planned)  # fmt: skip
         return raise_or_return(res, raise_on_failure)
     chk, rep = best.check, best.report
     ok = chk.ok
@@ -92,7 +95,7 @@ def make_result(planner: ResultPlanner, case: Case, best: Candidate | None,
                 **({"path_points": pinned(robot, case.X0[0], case.target, case.via,
                                           case.T).positions.tolist()} if cons else {}),
                 **({"diagnosis": diag.to_dict()} if diag else {})},
-        constraints=cons, constraint_report=chk.paths,
+        constraints=cons, constraint_report=chk.paths, **planned,
     )  # fmt: skip
     if not ok and case.collision is not None:
         end = goal_collision(robot, case)

@@ -19,12 +19,13 @@ from .._util import atomic_write, readonly
 from ..check.paths import PathViolation
 from ..check.verify import Violation
 from ..collision.checker import CollisionViolation
+from ..collision.tables import parse_workspace, workspace_table
 from ..errors import InputError
 from ..motion.segments import SegmentedTrajectory
 from ..motion.trajectory import Trajectory
 from ..robot.model import Joint, Limits, LinkInertia, Robot
 from ..task.paths import constraint_from_dict
-from ..task.target import JointTarget, Target, target_from_dict
+from ..task.target import JointTarget, Target, Waypoint, target_from_dict
 from ..viewer import write_html
 from . import export
 from .summary import one_line, short, summary_text
@@ -146,6 +147,12 @@ class PlanResult:
     #: per constraint ("line_path[0]", …) and quantity its worst value on the dense grid:
     #: {"value", "limit", "time" [s]}
     constraint_report: Mapping[str, Any] = field(default_factory=dict)
+    #: the via-points planned through (Waypoint objects)
+    via: tuple = ()
+    #: the workspace planned in, as ``plan``'s keyword arguments (obstacles, floor,
+    #: self_collision, clearance, radii, allowed_pairs); empty without one. Re-plan with
+    #: ``ci.plan(robot, target, T, via=result.via, **result.workspace)``
+    workspace: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self):
         object.__setattr__(self, "violations", tuple(self.violations))
@@ -155,7 +162,9 @@ class PlanResult:
             a if isinstance(a, AttemptRecord) else AttemptRecord.from_dict(a)
             for a in self.attempts))  # fmt: skip
         object.__setattr__(self, "constraints", tuple(self.constraints))
-        for f in ("problem", "errors", "max_ratio", "extras", "clearance", "constraint_report"):
+        object.__setattr__(self, "via", tuple(self.via))
+        for f in ("problem", "errors", "max_ratio", "extras", "clearance", "constraint_report",
+                  "workspace"):
             object.__setattr__(self, f, _frozen(getattr(self, f)))
 
     @property
@@ -270,6 +279,8 @@ def result_to_dict(res: PlanResult) -> dict:
         "extras": dict(res.extras),
         "constraints": [c.to_dict() for c in res.constraints],
         "constraint_report": _plain(res.constraint_report),
+        "via": [w.to_dict() for w in res.via],
+        "workspace": workspace_table(res.workspace),
         "final_state": {"time": res.trajectory.duration,
                         "q": res.trajectory.state(res.trajectory.duration)[0].tolist(),
                         "qd": (res.trajectory.state(res.trajectory.duration)[1].tolist()
@@ -355,4 +366,6 @@ def result_from_dict(d: Mapping, robot: Robot | None = None) -> PlanResult:
         extras=d.get("extras", {}),
         constraints=tuple(constraint_from_dict(c) for c in d.get("constraints", ())),
         constraint_report=d.get("constraint_report", {}),
+        via=tuple(Waypoint.from_dict(w) for w in d.get("via", ())),
+        workspace=parse_workspace(d.get("workspace", {}), "result file: workspace"),
     )  # fmt: skip

@@ -59,15 +59,34 @@ def summary_text(res: Any) -> str:
     for name, qs in res.constraint_report.items():
         lines += [f"{name} {q}: worst {w['value']:.4g} (bound {w['limit']:.4g}) at t ="
                   f" {w['time']:.3f} s" for q, w in qs.items()]  # fmt: skip
+    lines += _clearance_lines(res)
     for v in res.violations:
         lines.append(f"VIOLATION: {v}")
     floor = res.clearance.get("floor")
-    if floor is not None and floor < 0:
+    planned_floor = bool((getattr(res, "workspace", None) or {}).get("floor"))
+    if floor is not None and floor < 0 and not planned_floor:
         lines.append(f"warning: a link dips {-floor:.3g} m below the base plane z = 0 (not"
                      " checked: plan with floor=True to keep the arm above it)")  # fmt: skip
     if res.message and not res.success:
         lines.append(f"why: {res.message}")
     return "\n".join(lines)
+
+
+def _clearance_lines(res: Any) -> list[str]:
+    """With a workspace: the least distance to each obstacle and to the floor along the plan,
+    against the clearance it was planned with (from the result's clearance report)."""
+    ws = getattr(res, "workspace", None) or {}
+    obstacles = ws.get("obstacles", ())
+    if not (obstacles or ws.get("floor")):
+        return []
+    c = res.clearance
+    need = float(ws.get("clearance", 0.0))
+    keys = [(f"obstacle {i}", f"obstacle {i} ({type(ob).__name__.lower()})")
+            for i, ob in enumerate(obstacles)]  # fmt: skip
+    if ws.get("floor"):
+        keys.append(("floor", "floor"))
+    parts = [f"{label} {c[key]:.4g} m" for key, label in keys if key in c]
+    return [f"least distance (clearance {need:g} m required): " + ", ".join(parts)] if parts else []
 
 
 def short(res: Any) -> str:

@@ -61,6 +61,12 @@ class CollisionSpec:
         groups = obstacle_groups(self.model, self.obstacles, self.floor)
         return np.concatenate([obstacle_numbers(ob) for _, ob in groups] or [np.zeros(0)])
 
+    def as_kwargs(self) -> dict:
+        """This workspace as ``plan``'s keyword arguments (what a result records)."""
+        return {"obstacles": tuple(self.obstacles), "floor": self.floor,
+                "self_collision": self.self_collision, "clearance": self.clearance,
+                "radii": dict(self.radii), "allowed_pairs": tuple(self.allowed_pairs)}
+
     def rows(self, robot: Robot, q, params=None):
         """The smooth distance rows (conservative) at the symbolic configuration q, the
         obstacles' numbers the symbols ``params`` (None: constants)."""

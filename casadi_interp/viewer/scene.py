@@ -165,7 +165,7 @@ def _target_dict(robot, target) -> dict | None:
             "position_tolerance": float(target.position_tolerance)}  # fmt: skip
 
 
-def plan_scene(result: Any, *, obstacles: Sequence | None = None, via: Sequence = (),
+def plan_scene(result: Any, *, obstacles: Sequence | None = None, via: Sequence | None = None,
                floor: bool | Plane | None = None, radii: Mapping[str, float] | None = None,
                samples: int | None = None, title: str | None = None) -> dict:  # fmt: skip
     """The scene of a plan (a :class:`~casadi_interp.PlanResult`, read by attribute) as a
@@ -174,11 +174,13 @@ def plan_scene(result: Any, *, obstacles: Sequence | None = None, via: Sequence 
     joint values ``q`` and, per joint, the largest limit ratio and its family; the capsules of
     ``robot.collision_model(radii)`` in their link frames; the robot's own shapes
     (:func:`~casadi_interp.viewer.geometry.robot_geometry`); the start and target frames and the
-    target twist; ``via`` waypoints; ``obstacles``, ``floor`` and ``radii`` (default: those
-    the plan was made with, :func:`~casadi_interp.collision.shapes.workspace_of`; a loaded
-    result has none); bounds for the camera."""
+    target twist; ``via`` waypoints (default: the result's own); ``obstacles``, ``floor`` and
+    ``radii`` (default: those the plan was made with,
+    :func:`~casadi_interp.collision.shapes.workspace_of`, a loaded result's too); bounds for
+    the camera."""
     traj, robot = result.trajectory, result.robot
     own_obstacles, own_floor, own_radii = workspace_of(result)
+    via = tuple(getattr(result, "via", ()) or ()) if via is None else via
     obstacles = own_obstacles if obstacles is None else obstacles
     floor = own_floor if floor is None else floor
     radii = own_radii if radii is None else radii
