@@ -88,8 +88,14 @@ class Seeders:
         return [best.report.x], 0.0, None, ""
 
     def _ik_seed(self, case: Case, best: Candidate | None):
-        robot = self.robot
-        sols = ik_solutions(robot, case.target, rng(7), q_ref=case.X0[0])
+        """The IK branches nearest the start, each revolute joint at the whole turn nearest
+        where the start's own velocity carries it by T/2 (q₀ + q̇₀·T/2): from a moving start
+        the turn ahead is often the reachable one, the turn behind needs a reversal the limits
+        forbid (3 of 21 tight UR5 moving-start problems of benchmarks/tight_targets.py failed
+        on every engine with q₀ as the reference; at rest the two are the same)."""
+        robot, X0 = self.robot, case.X0
+        ref = X0[0] + (0.5 * case.T * X0[1] if X0.shape[0] >= 2 else 0.0)
+        sols = ik_solutions(robot, case.target, rng(7), q_ref=ref)
         if not sols:
             return [], 0.0, None, "no IK solution within limits"
         # the closest IK branches, one NLP each until success
