@@ -3,6 +3,8 @@ tip link."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 
 from casadi_interp.errors import ModelError
@@ -88,8 +90,39 @@ def test_chain_selection_on_a_branched_tree(tmp_path):
     _, _, chain = select_chain(tree, "hub", "right", "y")
     assert [j.name for j in chain] == ["r"]
     assert select_chain(tree, "left", None, "y")[1] == "left_tip"  # the only leaf below left
-    with pytest.raises(ModelError, match=r"2 leaf links \('left_tip', 'right'\); pass tip="):
+    with pytest.raises(ModelError, match=r"2 leaf links \('left_tip', 'right'\) along different"
+                       " moving joints; pass tip="):
         select_chain(tree, None, None, "y")
     with pytest.raises(ModelError, match="'right' is not below 'left'"):
         select_chain(tree, "left", "right", "y")
     assert tree.path("left", "right") is None
+
+
+SERIAL_WITH_FRAMES = """<robot name="s">
+  <link name="root"/><link name="l1"/><link name="l2"/><link name="cam"/><link name="ee"/>
+  <link name="mark"/>
+  <joint name="a" type="revolute"><parent link="root"/><child link="l1"/>
+    <limit lower="-1" upper="1" velocity="1" effort="1"/></joint>
+  <joint name="c" type="fixed"><parent link="l1"/><child link="cam"/></joint>
+  <joint name="b" type="prismatic"><parent link="l1"/><child link="l2"/>
+    <limit lower="0" upper="1" velocity="1" effort="1"/></joint>
+  <joint name="e" type="fixed"><parent link="l2"/><child link="ee"/></joint>
+  <joint name="m" type="fixed"><parent link="root"/><child link="mark"/></joint>
+  %s
+</robot>"""
+
+
+def test_one_serial_arm_with_fixed_frames_ends_at_its_flange_or_last_moving_link(tmp_path):
+    """Leaves that hang off one serial arm by fixed joints (a camera, a marker, an end frame)
+    do not make the tip ambiguous: a leaf named like a flange ("tool0", "flange") is the tip,
+    else the child of the chain's last moving joint. The UR5's URDF ends at tool0."""
+    urdf, _ = parse_urdf(_write(tmp_path, SERIAL_WITH_FRAMES % ""))
+    tree = build_tree(urdf, "s")
+    base, tip, chain = select_chain(tree, None, None, "s")
+    assert (base, tip, [j.name for j in chain]) == ("root", "l2", ["a", "b"])
+    flanged = SERIAL_WITH_FRAMES % ('<link name="tool0"/><joint name="t" type="fixed">'
+                                    '<parent link="ee"/><child link="tool0"/></joint>')
+    urdf, _ = parse_urdf(_write(tmp_path, flanged, "f.urdf"))
+    assert select_chain(build_tree(urdf, "f"), None, None, "f")[1] == "tool0"
+    ur5 = load_urdf(Path(__file__).parent / "data" / "ur5.urdf")
+    assert ur5.source["tip"] == "tool0" and ur5.dof == 6

@@ -260,12 +260,10 @@ def test_ur5_source_and_dispatch(ur5_path):
 
 
 def test_ur5_defaults(ur5_path):
-    # the root is "world"; the tree below it has three leaves (ee_link, base, tool0)
-    with pytest.raises(ModelError) as ei:
-        load_urdf(ur5_path)
-    for leaf in ("'ee_link'", "'base'", "'tool0'"):
-        assert leaf in str(ei.value)
-    robot = load_urdf(ur5_path, tip="tool0")
+    # the root is "world"; the tree below it has three leaves (ee_link, base, tool0), fixed
+    # frames off one serial arm: the default tip is the flange tool0 (REP 199)
+    robot = load_urdf(ur5_path)
+    assert robot.source["tip"] == "tool0"
     assert robot.source["base"] == "world"
     q = np.random.default_rng(3).uniform(-2, 2, 6)
     ref = load_urdf(ur5_path, base="base_link", tip="tool0")

@@ -91,11 +91,41 @@ def build_tree(robot, where: str) -> Tree:
     return tree
 
 
+#: flange frame names, preferred as the default tip (ROS-Industrial's REP 199 names the flange
+#: ``tool0``); then the arm's end where one serial arm carries only fixed frames
+FLANGE_NAMES = ("tool0", "flange")
+_MOVING = ("revolute", "continuous", "prismatic")
+
+
+def default_tip(tree: Tree, base: str, leaves: list[str], where: str) -> str:
+    """The tip when none is given: the only leaf below ``base``; else a leaf named like a
+    flange (:data:`FLANGE_NAMES`); else, when every leaf hangs off one serial arm (their moving
+    joints are all prefixes of one chain), the child link of that chain's last moving joint —
+    the frames fixed beyond it differ only by a fixed transform, which a tool states. Two
+    branches that move apart (two fingers, two arms) are a ModelError asking for ``tip=``."""
+    if len(leaves) == 1:
+        return leaves[0]
+    for name in FLANGE_NAMES:
+        if name in leaves:
+            return name
+    seqs = {leaf: [j for j in tree.path(base, leaf) or [] if j.type in _MOVING]
+            for leaf in leaves}  # fmt: skip
+    longest = max(seqs.values(), key=len, default=[])
+    names = [j.name for j in longest]
+    if longest and all([j.name for j in s] == names[: len(s)] for s in seqs.values()):
+        return longest[-1].child
+    raise ModelError(
+        f"{where}: the tree below base {base!r} branches into {len(leaves)} leaf links"
+        f" ({fmt_names(leaves)}) along different moving joints; pass tip= the link the chain"
+        " should end at (any link, not only a leaf)"
+    )
+
+
 def select_chain(
     tree: Tree, base: str | None, tip: str | None, where: str
 ) -> tuple[str, str, list]:
     """(base, tip, the joints from base down to tip): ``base`` defaults to the only root link,
-    ``tip`` to the only leaf below ``base``."""
+    ``tip`` to :func:`default_tip`."""
     if base is None:
         roots = tree.roots()
         if len(roots) != 1:
@@ -107,13 +137,7 @@ def select_chain(
         raise ModelError(f"{where}: unknown base link {base!r}; links: {fmt_names(tree.names())}")
     below = tree.subtree(base)
     if tip is None:
-        leaves = [n for n in below if not tree.child_joints.get(n)]
-        if len(leaves) != 1:
-            raise ModelError(
-                f"{where}: the tree below base {base!r} has {len(leaves)} leaf links"
-                f" ({fmt_names(leaves)}); pass tip= one of them"
-            )
-        tip = leaves[0]
+        tip = default_tip(tree, base, [n for n in below if not tree.child_joints.get(n)], where)
     elif tip not in tree.links:
         raise ModelError(f"{where}: unknown tip link {tip!r}; links: {fmt_names(tree.names())}")
     chain = tree.path(base, tip)
