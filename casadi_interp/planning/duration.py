@@ -36,20 +36,22 @@ class SearchPlanner(ResultPlanner, Protocol):
     def _stage1(self, case: Case, solver: str = SQP) -> tuple: ...
 
 
-def feasible(planner: SearchPlanner, case: Case, duration: float) -> Candidate | None:
-    """The plan the fast attempts (paper-seeded, then dense, on the primary back-end) find
-    for ``case`` in ``duration`` [s], if it passes the dense check."""
+def feasible(planner: SearchPlanner, case: Case, duration: float,
+             engine: str | None = None) -> Candidate | None:  # fmt: skip
+    """The plan the fast attempts (paper-seeded, then dense, on the primary back-end, or on
+    ``engine``) find for ``case`` in ``duration`` [s], if it passes the dense check."""
     c = Case(case.X0, case.target, float(duration), case.spec, case.via, case.collision, case.paths)
-    first = planner.attempts(c.spec)[0].solver
-    quick = tuple(a for a in planner.attempts(c.spec)
+    attempts = planner.attempts(c.spec)
+    first = attempts[0].solver
+    quick = tuple(dataclasses.replace(a, solver=engine or first) for a in attempts
                   if a.seed in (Seed.PAPER, Seed.PREVIOUS) and a.solver == first)  # fmt: skip
     best, _, _ = planner._attempt_all(c, quick)
     return best if best is not None and best.check.ok else None
 
 
 def shortest_duration(planner: SearchPlanner, case: Case, *, lower: float, upper: float,
-                      rel_tol: float = 0.1, abs_tol: float = 0.0,
-                      budget: float = 1.0) -> tuple[float, Candidate] | None:  # fmt: skip
+                      rel_tol: float = 0.1, abs_tol: float = 0.0, budget: float = 1.0,
+                      engine: str | None = None) -> tuple[float, Candidate] | None:  # fmt: skip
     """(T, plan): a duration in (lower, upper] known to work (planned here, dense-checked),
     within ``rel_tol`` (or ``abs_tol`` [s]) of the shortest that works found by bracketing
     and bisection: grow T by 1.25× from ``lower`` until a plan passes, then bisect
@@ -61,7 +63,7 @@ def shortest_duration(planner: SearchPlanner, case: Case, *, lower: float, upper
     hit: tuple[float, Candidate] | None = None
     while T < upper and time.perf_counter() - t0 < budget:
         T = min(upper, T * 1.25)
-        cand = feasible(planner, case, T)
+        cand = feasible(planner, case, T, engine)
         if cand is not None:
             hit = (T, cand)
             break
@@ -71,7 +73,7 @@ def shortest_duration(planner: SearchPlanner, case: Case, *, lower: float, upper
     while (hit[0] - lo > max(rel_tol * lo, abs_tol)
            and time.perf_counter() - t0 < budget):  # fmt: skip
         mid = 0.5 * (lo + hit[0])
-        cand = feasible(planner, case, mid)
+        cand = feasible(planner, case, mid, engine)
         if cand is not None:
             hit = (mid, cand)
         else:
@@ -101,11 +103,11 @@ def plan_min_time(planner: SearchPlanner, case: Case, max_duration: float, t_sta
     Without via-points, T is a decision variable (:func:`free_time_min`); with them (their
     times are absolute), bracketing and bisection (:func:`bisect_min_time`)."""
     primary = planner.attempts(case.spec)[0].solver
-    if case.via or case.spec.formulation != "reach" or primary not in FREE_TIME_ENGINES:
+    if case.via or case.spec.formulation != "reach":
         return bisect_min_time(planner, case, max_duration, t_start, raise_on_failure)
-    if primary != SQP:
+    if primary in FREE_TIME_ENGINES and primary != SQP:
         return ipopt_min_time(planner, case, max_duration, t_start, raise_on_failure, primary)
-    return free_time_min(planner, case, max_duration, t_start, raise_on_failure)
+    return free_time_min(planner, case, max_duration, t_start, raise_on_failure, primary)
 
 
 #: the engines that take T as a decision variable: the free-time SQP and Ipopt on the free-time
@@ -114,13 +116,14 @@ FREE_TIME_ENGINES = (SQP, "ipopt", "ipopt-lbfgs")
 
 
 
-def _bracket(planner: SearchPlanner, case: Case, max_duration: float):
-    """(lower, found): the velocity bound on T, and a duration the engine plans within a
-    factor 2 above it (``shortest_duration``'s (T, candidate), or None): where a free-time
-    descent starts."""
+def _bracket(planner: SearchPlanner, case: Case, max_duration: float,
+             engine: str | None = None):  # fmt: skip
+    """(lower, found): the velocity bound on T, and a duration the engine (default: the
+    primary) plans within a factor 2 above it (``shortest_duration``'s (T, candidate), or
+    None): where a free-time descent starts."""
     lower = max(0.05, velocity_bound(planner, case, max_duration))
     return lower, shortest_duration(planner, case, lower=lower / 1.25, upper=max_duration,
-                                    rel_tol=1.0, budget=60.0)  # fmt: skip
+                                    rel_tol=1.0, budget=60.0, engine=engine)  # fmt: skip
 
 def ipopt_min_time(planner: SearchPlanner, case: Case, max_duration: float, t_start: float,
                    raise_on_failure: bool, engine: str) -> PlanResult:  # fmt: skip
@@ -173,7 +176,7 @@ CHECK_ITERATIONS = 40
 
 
 def free_time_min(planner: SearchPlanner, case: Case, max_duration: float, t_start: float,
-                  raise_on_failure: bool) -> PlanResult:  # fmt: skip
+                  raise_on_failure: bool, engine: str = SQP) -> PlanResult:  # fmt: skip
     """T as a decision variable: bracket a first duration T_b that the fast attempts plan
     (growing 1.25× from the velocity bound); plan each other IK branch of the target at
     1.25·T_b; descend from every one of these plans with the free-time SQP
@@ -181,13 +184,21 @@ def free_time_min(planner: SearchPlanner, case: Case, max_duration: float, t_sta
     default one) and keep the shortest. The descent cannot change the arm's end configuration,
     hence the branches. What is guaranteed: the T returned works (dense check) and is a local
     minimum of the free-time NLP up to the early stop; it is not a global minimum (the
-    benchmark counts how often a plain plan at 0.98·T* still succeeds)."""
-    lower, found = _bracket(planner, case, max_duration)
+    benchmark counts how often a plain plan at 0.98·T* still succeeds).
+
+    On an ``engine`` without T as a variable (sqp-gn, slsqp) the search runs on the dense
+    SQP — the same NLP — on the plan's own intervals, and the engine then plans at T* from
+    the SQP's plan: its own plan is the answer when it passes the dense check (else the
+    bisection on the engine). Bisecting on SLSQP alone took 70 s on Table IV; SLSQP on the 24
+    intervals of the SQP's search, 400 s."""
+    lower, found = _bracket(planner, case, max_duration, SQP)
     if found is None:
         return _no_plan(planner, case, max_duration, t_start, raise_on_failure)
     T_b, cand_b = found
     spec = cand_b.attempt.spec
-    split = 1 if planner._intervals_given else -(-MIN_TIME_INTERVALS // spec.intervals)
+    # another engine confirms T* on the plan's own intervals: SLSQP needed 400 s on 24
+    split = 1 if planner._intervals_given or engine != SQP else (
+        -(-MIN_TIME_INTERVALS // spec.intervals))  # fmt: skip
     k = spec.intervals * split
     # first the case's own constraint points with the fine margin (cheap), then the points
     # of the attempt that planned T_b (maybe the dense one) with the default margin
@@ -226,6 +237,14 @@ def free_time_min(planner: SearchPlanner, case: Case, max_duration: float, t_sta
     T, cand = best
     spec = dataclasses.replace(case.spec, intervals=cand.attempt.spec.intervals)
     c = Case(case.X0, case.target, T, spec, case.via, case.collision, case.paths)
+    if engine != SQP:  # the named engine plans at T* itself, from the SQP's plan
+        att = Attempt(f"reach/minimum-time ({engine} at T*)", cand.attempt.spec, Seed.PREVIOUS,
+                      engine)  # fmt: skip
+        own = planner._run(att, c, [cand.report.x])
+        if not own.check.ok:
+            return bisect_min_time(planner, case, max_duration, t_start, raise_on_failure)
+        how += f"; {engine} planned at T* from the SQP's plan"
+        cand = own
     records = [AttemptRecord("minimum-time search", f"T* = {T:.6g} s ({how}; a local minimum:"
                              " feasibility is not monotone in T)", True),
                record(cand, time.perf_counter() - t_start)]  # fmt: skip
