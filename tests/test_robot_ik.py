@@ -97,3 +97,30 @@ def test_ik_rejects_bad_poses(pose, words):
         assert w in str(e.value), (w, str(e.value))
     with pytest.raises(ci.InputError, match="q_ref"):
         robot.ik(np.eye(4), q_ref=[0.0, 1.0])
+
+
+def test_a_5_joint_arm_with_an_off_axis_tool_finds_its_axis_goals():
+    """Position + tool axis (the tool's x axis, an offset tool) on a 5-joint arm: IK solves
+    the 5 numbers the goal fixes (not 6, which pin the roll the arm cannot hold while turning
+    the axis) and finds the witness's solution set on every seeded target; each solution's
+    pose is checked by the arm's numpy FK."""
+    from pathlib import Path
+
+    from casadi_interp.robot.ik import ik_solutions
+
+    arm = ci.load_robot(Path(__file__).parent / "data" / "arm5.urdf")
+    tool = np.eye(4)
+    tool[:3, 3] = [0.05, 0.0, 0.1]
+    arm = arm.with_tool(tool)
+    ta = np.array([1.0, 0.0, 0.0])
+    rng = np.random.default_rng(11)
+    for _ in range(8):
+        q = rng.uniform(0.7 * arm.q_min, 0.7 * arm.q_max)
+        F = arm.fk(q)
+        target = ci.Target(position=F[:3, 3], axis=F[:3, :3] @ ta, tool_axis=ta)
+        sols = ik_solutions(arm, target, np.random.default_rng(7), q_ref=np.zeros(5))
+        assert sols
+        for s in sols:
+            Fs = arm.fk(s)
+            np.testing.assert_allclose(Fs[:3, 3], target.position, atol=1e-8)
+            np.testing.assert_allclose(Fs[:3, :3] @ ta, target.axis, atol=1e-8)

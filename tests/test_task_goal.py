@@ -257,3 +257,22 @@ def test_check_counts_accepts_what_fits():
 def test_goal_spec_refuses_a_joint_target_of_the_wrong_size():
     with pytest.raises(TargetError, match="expected 6 values"):
         goal_spec(ci.JointTarget(np.zeros(5)), 6)
+
+
+def test_the_axis_residual_of_stage_1_rules_out_the_reversed_axis(irb):
+    """Stage 1's least squares on an axis goal: zero at z = a, |z − a| = 2 at the reversed
+    axis z = −a (where the rows e₁·z = e₂·z = 0 also vanish, so they alone let stage 1 end
+    with the tool pointing the wrong way)."""
+    q, qd = state(4)
+    T = numpy_fk(q)
+    z = T[:3, :3] @ np.array([1.0, 0.0, 0.0])
+    for a, norm in ((z, 0.0), (-z, 2.0)):
+        target = ci.Target(T[:3, 3], axis=a, tool_axis=(1, 0, 0), linear_velocity=None,
+                           angular_velocity=None)  # fmt: skip
+        spec = goal_spec(target, DOF)
+        res = residual_fn(spec, irb)(q, qd, goal_params(target, DOF))
+        assert np.linalg.norm(res) == pytest.approx(norm, abs=1e-9)
+        f, lo, hi, lab = rows_fn(spec, irb)
+        val = f(q, qd, goal_params(target, DOF))
+        across = [i for i, (name, _) in enumerate(lab) if name == "axis"]
+        np.testing.assert_allclose(val[across], 0.0, atol=1e-12)  # blind to the reversal

@@ -44,6 +44,10 @@ def ik_solutions(robot, target, rng=None, restarts: int = 64, iters: int = 150, 
     kind = target.kind
     Rt, pt = target.orientation, target.position
     rows = {"full": slice(0, 6), "axis": slice(0, 6), "position": slice(0, 3)}[kind]
+    # an axis goal fixes 5 numbers: the rotation rows are its 2 components across the axis
+    # (the rate about it is free); all 3 pin the roll, which a 5-joint arm cannot keep while
+    # turning the axis (the least-squares step then stalls at ~1e-5)
+    B = np.linalg.svd(np.atleast_2d(target.axis))[2][1:].T if kind == "axis" else None
 
     def errors(Re, pe):
         """(N, 6) task errors [Δp; rotation vector towards the goal] and (N,) residual norms."""
@@ -70,6 +74,9 @@ def ik_solutions(robot, target, rng=None, restarts: int = 64, iters: int = 150, 
         Re, pe, J = flange_jacobian_np(robot, Q[active])
         e, _ = errors(Re, pe)
         e, J = e[:, rows], J[:, rows]
+        if B is not None:  # [Δp; Bᵀ(z × a)] and [J_v; Bᵀ J_ω]
+            e = np.concatenate([e[:, :3], e[:, 3:] @ B], axis=1)
+            J = np.concatenate([J[:, :3], np.einsum("ik,nkj->nij", B.T, J[:, 3:])], axis=1)
         done = np.linalg.norm(e, axis=1) < 1e-12
         if done.all():
             break

@@ -136,9 +136,14 @@ class GoalSpec:
             return ca.vertcat(T[:3, 3] - gp[_P], ang - ang_t, tw - ca.vertcat(gp[_V], gp[_W]))
         exact = GoalSpec(self.kind, self.dof, self.tool_axis, self.linear, self.angular,
                          self.joint_velocity)  # fmt: skip
-        rows, lo, hi, _ = exact.rows(robot, q, qd, gp)
-        eq = np.flatnonzero(lo == hi)
-        return rows[eq.tolist()]
+        rows, lo, hi, lab = exact.rows(robot, q, qd, gp)
+        if self.kind != "axis":
+            return rows[np.flatnonzero(lo == hi).tolist()]
+        # the axis as z − a (3 rows, zero only at z = a): e₁·z = e₂·z = 0 holds at the reversed
+        # axis z = −a too, where stage 1 ended on half the off-axis tools of a 5-joint arm
+        keep = [i for i in np.flatnonzero(lo == hi) if lab[i][0] != "axis"]
+        z = ca.mtimes(robot.symbolic.fk_twist(q, qd)[0][:3, :3], ca.DM(self.tool_axis))
+        return ca.vertcat(rows[keep], z - gp[_A])
 
 
 def goal_spec(target: Target | JointTarget, dof: int) -> GoalSpec:
