@@ -141,7 +141,7 @@ class GoalSpec:
             return rows[np.flatnonzero(lo == hi).tolist()]
         # the axis as z − a (3 rows, zero only at z = a): e₁·z = e₂·z = 0 holds at the reversed
         # axis z = −a too, where stage 1 ended on half the off-axis tools of a 5-joint arm
-        keep = [i for i in np.flatnonzero(lo == hi) if lab[i][0] != "axis"]
+        keep = [int(i) for i in np.flatnonzero(lo == hi) if lab[i][0] != "axis"]
         z = ca.mtimes(robot.symbolic.fk_twist(q, qd)[0][:3, :3], ca.DM(self.tool_axis))
         return ca.vertcat(rows[keep], z - gp[_A])
 
