@@ -6,6 +6,7 @@ import types
 
 import pytest
 
+import casadi_interp as ci
 from casadi_interp.errors import PlanningError, TargetError, UnreachableError
 from casadi_interp.planning.outcome import raise_or_return
 
@@ -64,3 +65,15 @@ def test_a_pose_without_ik_solution_says_so_first():
     assert not res.success and res.suggested_duration is None
     assert res.message.startswith("no IK solution of this pose within the joint"), res.message
     assert res.message.index("unreachable") < res.message.index("tried: ")
+
+
+def test_a_named_engine_too_short_gets_a_duration_that_plans():
+    """solver="sqp-gn" at T = 0.3 s (the minimum time is ~0.96 s): the failure names a
+    duration found by the dense SQP's search, planned and checked; sqp-gn itself plans the
+    target at that duration (its dense check passes)."""
+    robot = ci.load_robot("irb120")
+    res = ci.plan(robot, ci.paper_target(), 0.3, solver="sqp-gn", raise_on_failure=False)
+    assert not res.success and res.suggested_duration is not None
+    assert f"{res.suggested_duration:.3g} s works (planned by the dense SQP" in res.message
+    again = ci.plan(robot, ci.paper_target(), res.suggested_duration, solver="sqp-gn")
+    assert again.success and again.duration == res.suggested_duration

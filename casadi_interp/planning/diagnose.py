@@ -87,6 +87,11 @@ def evidence(res: PlanResult,
     return tuple(diag.violations)
 
 
+def _by(res: PlanResult) -> str:
+    """Who planned a suggested duration: the search runs on the dense SQP whatever the engine."""
+    return "" if res.problem.get("solver") in ("auto", "sqp") else " by the dense SQP"
+
+
 def explain(res: PlanResult, diag: Diagnosis | None) -> tuple[type[PlanningError], str]:
     """(exception class, message) for a failed result: what is off, what binds, what to try."""
     T = res.duration
@@ -98,8 +103,8 @@ def explain(res: PlanResult, diag: Diagnosis | None) -> tuple[type[PlanningError
         lims = [v for v in res.violations if isinstance(v, verify.Violation)]
         also = (" Joint limits broken too: " + "; ".join(str(v) for v in lims[:2]) + "."
                 if lims else "")  # fmt: skip
-        hint = (f" A duration of {diag.duration:.3g} s works (planned and checked on the dense"
-                " grid)." if diag is not None and diag.duration and diag.planned else
+        hint = (f" A duration of {diag.duration:.3g} s works (planned{_by(res)} and checked on"
+                " the dense grid)." if diag is not None and diag.duration and diag.planned else
                 " Try a looser tolerance, a longer duration, or another start.")  # fmt: skip
         return PlanningError, (f"no trajectory meeting the path constraints found in T = {T:g} s"
                                f" ({res.status}): binding: {why}.{also}{hint}")  # fmt: skip
@@ -125,8 +130,8 @@ def explain(res: PlanResult, diag: Diagnosis | None) -> tuple[type[PlanningError
         for j, nm, qty, r in sorted(binding, key=lambda b: -b[3])[:4]
     )
     if diag is not None and diag.duration and diag.planned:
-        hint = (f"Try a longer duration: {diag.duration:.3g} s works (planned and checked on"
-                " the dense grid).")
+        hint = (f"Try a longer duration: {diag.duration:.3g} s works (planned{_by(res)} and"
+                " checked on the dense grid).")
     elif diag is not None and diag.duration and diag.duration <= T * (1 + 1e-9):
         hint = ("A smooth move to an IK solution meets every limit in this T, but the solver"
                 " found no plan: try another start, effort=\"best\" or another solver.")

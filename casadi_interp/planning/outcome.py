@@ -18,7 +18,7 @@ from ..results.result import AttemptRecord, LazyMapping, PlanResult
 from ..robot.ik import ik_solutions
 from ..robot.model import Robot
 from ..task.path_rows import pinned
-from .attempt import AUTO, SQP, Candidate, Case, errors, rng
+from .attempt import SQP, Candidate, Case, errors, rng
 from .diagnose import Diagnosis, diagnose, evidence, explain, failure_status
 
 
@@ -70,10 +70,11 @@ def make_result(planner: ResultPlanner, case: Case, best: Candidate | None,
     diag: Diagnosis | None = None
     if not ok:
         diag = diagnose(robot, s.order, s.intervals, case.X0, case.target, case.T)
-        if diag.ik and not case.via and s.formulation == "reach" and planner.solver in (AUTO, SQP):
-            # a duration that is known to work, found by the planner itself
+        if diag.ik and not case.via and s.formulation == "reach":
+            # a duration that is known to work, found by the planner itself (on the dense SQP:
+            # a second or two, where a search on Ipopt or SLSQP takes a minute)
             upper = max(case.T * 16, diag.duration or 0.0)
-            found = planner.shortest_duration(case, lower=case.T, upper=upper)
+            found = planner.shortest_duration(case, lower=case.T, upper=upper, engine=SQP)
             if found is not None:
                 diag = dataclasses.replace(diag, duration=found[0], planned=True)
     # never "infeasible" from the SQP's local verdict (elastic mode, fallbacks skipped): it is
