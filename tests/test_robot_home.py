@@ -45,11 +45,26 @@ def test_a_payload_the_home_cannot_hold_warns_with_the_joint_and_its_torque():
     assert light == []
 
 
-def test_a_home_below_the_floor_warns_naming_the_floor():
-    """The UR5 URDF's default home is zeros, where its wrist hangs below z = 0 (link origins
-    by a plain numpy FK)."""
-    robot, msgs = _model_warnings(lambda: ci.load_robot(UR5, base="base_link", tip="tool0"))
+def test_a_home_below_the_floor_warns_naming_the_floor(tmp_path):
+    """A URDF's default home is zeros: on a UR5 description that is not the built-in's own
+    file (one comment added), its wrist hangs below z = 0 there (link origins by a plain numpy
+    FK)."""
+    other = tmp_path / "ur5_copy.urdf"
+    other.write_text(UR5.read_text() + "\n<!-- a copy -->\n")
+    robot, msgs = _model_warnings(lambda: ci.load_robot(other, base="base_link", tip="tool0"))
+    np.testing.assert_array_equal(robot.home, np.zeros(6))
     _, origins = link_frames_np(robot, np.zeros((1, 6)))
     assert origins[0, :, 2].min() < 0  # the last wrist origin is below the floor
     assert len(msgs) == 1 and "is in collision" in msgs[0] and "floor" in msgs[0]
     assert "wrist_2_link and floor" in msgs[0]
+
+
+def test_the_builtins_own_urdf_file_starts_at_the_builtins_home():
+    """The UR5's own URDF file (the same SHA-256 as the built-in's), on the built-in's joints,
+    starts where load_robot("ur5") does, clear of the floor: no warning."""
+    robot, msgs = _model_warnings(lambda: ci.load_robot(UR5))
+    builtin = ci.load_robot("ur5")
+    np.testing.assert_array_equal(robot.home, builtin.home)
+    assert robot.joint_names == builtin.joint_names and msgs == []
+    _, origins = link_frames_np(robot, robot.home[None])
+    assert origins[0, :, 2].min() > 0

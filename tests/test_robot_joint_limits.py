@@ -133,10 +133,12 @@ def test_position_limits_and_the_home(tmp_path):
     home (the built-in UR5's) outside them is a ModelError naming the joint."""
     text = ("joint_limits:\n  elbow_joint:\n    has_position_limits: true\n"
             "    min_position: 0.5\n    max_position: 2.5\n")  # fmt: skip
-    robot = ci.load_robot(UR5, tip="tool0", joint_limits=_write(tmp_path, text))
+    copy = tmp_path / "ur5_copy.urdf"  # not the built-in's own file: its home is zeros
+    copy.write_text(UR5.read_text() + "\n<!-- a copy -->\n")
+    robot = ci.load_robot(copy, tip="tool0", joint_limits=_write(tmp_path, text))
     assert robot.q_min[2] == 0.5 and robot.home is None  # zeros are outside: no default home
     text = text.replace("0.5", "-0.5").replace("2.5", "1.0")
-    assert ci.load_robot(UR5, tip="tool0", joint_limits=_write(tmp_path, text)).home is not None
+    assert ci.load_robot(copy, tip="tool0", joint_limits=_write(tmp_path, text)).home is not None
     text = ("joint_limits:\n  elbow_joint:\n    has_position_limits: true\n"
             "    min_position: -1.0\n    max_position: 1.0\n")  # fmt: skip
     with pytest.raises(ci.ModelError, match="elbow_joint.*home"):

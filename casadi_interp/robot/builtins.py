@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import math
 from dataclasses import dataclass
 from importlib import resources
@@ -92,6 +93,21 @@ def _load_builtin(key: str, base: str | None, tip: str | None) -> Robot:
     return dataclasses.replace(robot, source=src)
 
 
+def _known_home(robot: Robot) -> Robot:
+    """A URDF file that is a built-in's own (same SHA-256), on the joints of its default chain,
+    starts at the built-in's home: ``load_robot("ur5.urdf")`` and ``load_robot("ur5")`` start alike
+    (the UR5's all-zeros pose has its wrist 5.5 cm below the base plane)."""
+    for key, b in _BUILTINS.items():
+        if b.kind != "urdf" or b.home is None:
+            continue
+        data = (resources.files(__package__) / "data" / b.file).read_bytes()
+        if hashlib.sha256(data).hexdigest() != robot.source.get("sha256"):
+            continue
+        if robot.joint_names == _load_builtin(key, None, None).joint_names:  # the same joints
+            return dataclasses.replace(robot, home=np.array(b.home, float))
+    return robot
+
+
 def _with_accel_jerk(robot: Robot, b: Builtin) -> Robot:
     """``robot`` with the built-in's acceleration and jerk limits on the joints it names."""
     table = {name: (a, j) for name, a, j in b.accel_jerk}
@@ -133,7 +149,7 @@ def _load(name_or_path: str | Path, base: str | None, tip: str | None) -> Robot:
             if base is not None or tip is not None:
                 raise ModelError("base/tip apply to URDF files only, not to DH .toml files")
             return load_dh_toml(path)
-        return load_urdf(path, base=base, tip=tip)
+        return _known_home(load_urdf(path, base=base, tip=tip))
     raise ModelError(
         f"robot {key!r} is neither a built-in robot {list_robots()} nor a .toml/.urdf file"
     )
