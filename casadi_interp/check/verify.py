@@ -4,6 +4,7 @@ sampled far finer than the NLP's constraint points)."""
 from __future__ import annotations
 
 import math
+from collections import OrderedDict
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
@@ -74,42 +75,81 @@ class Check:
         return self.target_reached and not self.violations
 
 
+_FK_CACHE: OrderedDict[str, tuple] = OrderedDict()
+_LIMIT_CACHE: OrderedDict[tuple[str, int], tuple] = OrderedDict()
+_CACHE_SIZE = 16
+
+
+def _cached(cache: OrderedDict, key, make):
+    hit = cache.get(key)
+    if hit is None:
+        hit = cache[key] = make()
+        while len(cache) > _CACHE_SIZE:
+            cache.popitem(last=False)
+    else:
+        cache.move_to_end(key)
+    return hit
+
+
+def _fk_constants(robot) -> tuple:
+    """Per joint (revolute?, O0, O1, O2, axis) with origin_i · motion_i(q) = O0 + sin q · O1 +
+    (1 − cos q) · O2 (Rodrigues, revolute) or O0 + q · O1 (prismatic), 4×4 each."""
+    out = []
+    for joint in robot.joints:
+        a, Ro = joint.axis, joint.origin[:3, :3]
+        O1, O2 = np.zeros((4, 4)), np.zeros((4, 4))
+        if joint.kind == "revolute":
+            K = np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
+            O1[:3, :3], O2[:3, :3] = Ro @ K, Ro @ K @ K
+        else:
+            O1[:3, 3] = Ro @ a
+        out.append((joint.kind == "revolute", joint.origin, O1, O2, a))
+    return tuple(out)
+
+
 def flange_pose_twist(robot, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Flange pose (4, 4) and twist [v; ω] (6,) at one state by numpy FK, T = base · Π_i
     (origin_i · motion_i(q_i)) · tool, and the geometric Jacobian's columns [z × (p − o); z]
     (revolute) or [z; 0] (prismatic): no CasADi graph involved."""
-    T = robot.base.copy()
+    consts = _cached(_FK_CACHE, robot.fingerprint, lambda: _fk_constants(robot))
+    T = robot.base
     axes, origins = np.empty((robot.dof, 3)), np.empty((robot.dof, 3))
-    for i, (joint, qi) in enumerate(zip(robot.joints, np.asarray(q, float).tolist())):
-        T = T @ joint.origin
-        a = joint.axis
-        if joint.kind == "revolute":  # Rodrigues
-            K = np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
-            T[:3, :3] = T[:3, :3] @ (np.eye(3) + math.sin(qi) * K + (1 - math.cos(qi)) * (K @ K))
-        else:
-            T[:3, 3] += qi * (T[:3, :3] @ a)
+    revolute = np.empty(robot.dof, bool)
+    for i, ((rev, O0, O1, O2, a), qi) in enumerate(zip(consts, np.asarray(q, float).tolist())):
+        T = T @ (O0 + math.sin(qi) * O1 + (1.0 - math.cos(qi)) * O2 if rev else O0 + qi * O1)
         axes[i] = T[:3, :3] @ a
         origins[i] = T[:3, 3]
+        revolute[i] = rev
     T = T @ robot.tool
-    revolute = np.array([j.kind == "revolute" for j in robot.joints])
-    lin = np.where(revolute[:, None], np.cross(axes, T[:3, 3] - origins), axes)
+    r = T[:3, 3] - origins
+    cross = axes[:, [1, 2, 0]] * r[:, [2, 0, 1]] - axes[:, [2, 0, 1]] * r[:, [1, 2, 0]]
+    lin = np.where(revolute[:, None], cross, axes)
     qd = np.asarray(qd, float)
     return T, np.concatenate([qd @ lin, (qd * revolute) @ axes])
 
 
-def _limit_rows(robot, order: int) -> tuple[list[tuple[str, int]], np.ndarray, np.ndarray]:
+def _limit_rows(robot, order: int) -> tuple:
     """The checked quantities (name, derivative row; -1: the torque) of a chain of ``order``
-    and their limits (lo, hi) as (quantities, dof) arrays; quantities whose limits are all
-    infinite are left out."""
+    and, as (quantities, dof) arrays, their limits (lo, hi), the limits with the slack
+    (LIMIT_RTOL relative, LIMIT_ATOL absolute), and the centre and half-width the ratios are
+    taken against (position: the range's; else 0 and the limit); quantities whose limits are
+    all infinite are left out. Cached per robot and order."""
     lim = robot.limits
     table = [("position", 0, lim.q_min, lim.q_max), ("velocity", 1, -lim.v_max, lim.v_max),
              ("acceleration", 2, -lim.a_max, lim.a_max), ("jerk", 3, -lim.j_max, lim.j_max),
              ("torque", -1, -lim.tau_max, lim.tau_max)]  # fmt: skip
     keep = [row for row in table
             if row[1] <= order and (np.isfinite(row[2]).any() or np.isfinite(row[3]).any())]
-    lo = np.array([row[2] for row in keep]).reshape(-1, robot.dof)
-    hi = np.array([row[3] for row in keep]).reshape(-1, robot.dof)
-    return [(name, d) for name, d, _, _ in keep], lo, hi
+    lo = np.array([row[2] for row in keep], float).reshape(-1, robot.dof)
+    hi = np.array([row[3] for row in keep], float).reshape(-1, robot.dof)
+    position = np.array([row[0] == "position" for row in keep], bool)[:, None]
+    with np.errstate(invalid="ignore"):  # inf − inf where a position range is unbounded
+        mid = np.where(position, 0.5 * (lo + hi), 0.0)
+        half = np.where(position, 0.5 * (hi - lo), hi)
+    slack = (lo - LIMIT_RTOL * np.abs(lo) - LIMIT_ATOL, hi + LIMIT_RTOL * np.abs(hi) + LIMIT_ATOL)
+    for x in (lo, hi, mid, half, *slack):
+        x.setflags(write=False)
+    return [(name, d) for name, d, _, _ in keep], lo, hi, slack, mid, half
 
 
 def limit_violations(robot, t: np.ndarray, D: np.ndarray, tau: np.ndarray
@@ -117,28 +157,29 @@ def limit_violations(robot, t: np.ndarray, D: np.ndarray, tau: np.ndarray
     """(violations, max_ratio) of the samples D (order+1, dof, N) at times t and torques tau
     (dof, N): per joint and quantity the worst excess beyond the limit plus its slack
     (LIMIT_RTOL relative, LIMIT_ATOL absolute), and per quantity the largest |value| / limit
-    (position: |q − mid| / half-range). Only a row's extremes decide, so only a row that
-    breaks a limit is searched for its worst sample."""
-    names, lo, hi = _limit_rows(robot, D.shape[0] - 1)
+    (position: |q − mid| / half-range). Only a row's extremes decide (one max and one min
+    over all samples of every derivative and of the torques), so only a row that breaks a
+    limit is searched for its worst sample."""
+    order = D.shape[0] - 1
+    names, lo, hi, (slack_lo, slack_hi), mid, half = _cached(
+        _LIMIT_CACHE, (robot.fingerprint, order), lambda: _limit_rows(robot, order))
     if not names:
         return [], {}
-    V = [D[d] if d >= 0 else tau for _, d in names]
-    vmax = np.array([v.max(axis=1) for v in V])  # (quantities, dof)
-    vmin = np.array([v.min(axis=1) for v in V])
-    position = np.array([name == "position" for name, _ in names])[:, None]
-    with np.errstate(invalid="ignore"):  # inf − inf where a position range is unbounded
-        mid = np.where(position, 0.5 * (lo + hi), 0.0)
-        half = np.where(position, 0.5 * (hi - lo), hi)
+    rows = [d for _, d in names]
+    dmax, dmin = D.max(axis=2), D.min(axis=2)  # (order+1, dof)
+    has_tau = rows[-1] == -1
+    if has_tau:
+        tmax, tmin = tau.max(axis=1), tau.min(axis=1)
+    vmax = np.array([dmax[d] if d >= 0 else tmax for d in rows])  # (quantities, dof)
+    vmin = np.array([dmin[d] if d >= 0 else tmin for d in rows])
     finite = np.isfinite(half)
     with np.errstate(invalid="ignore", divide="ignore"):
         worst = np.where(finite, np.maximum(vmax - mid, mid - vmin), 0.0)
         r = np.where(finite, worst / np.where(half > 0, half, 1.0), 0.0)
-    ratios = {name: float(r[i].max()) for i, (name, _) in enumerate(names)}
-    slack_lo = lo - LIMIT_RTOL * np.abs(lo) - LIMIT_ATOL
-    slack_hi = hi + LIMIT_RTOL * np.abs(hi) + LIMIT_ATOL
+    ratios = dict(zip((name for name, _ in names), r.max(axis=1).tolist()))
     out = []
     for qi, j in zip(*np.nonzero((vmax > slack_hi) | (vmin < slack_lo))):
-        vals = V[qi][j]
+        vals = D[rows[qi], j] if rows[qi] >= 0 else tau[j]
         over = np.maximum(vals - slack_hi[qi, j], slack_lo[qi, j] - vals)
         i = int(np.argmax(over))
         v = float(vals[i])

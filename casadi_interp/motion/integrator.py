@@ -287,11 +287,17 @@ def _knot_maps(n: int, k: int, dt: float) -> tuple[list[np.ndarray], list[np.nda
 
 def time_maps(n: int, k: int, dt: float, times) -> tuple[np.ndarray, np.ndarray]:
     """Cx (ND, N, n), Cu (ND, N, k) at arbitrary times [s] in [0, k·dt] (eq. 9): a time on a
-    knot belongs to the interval before it (so T is the end of the last interval)."""
+    knot belongs to the interval before it (so T is the end of the last interval). Read-only
+    and cached (the SQP and the loss ask for the same maps at every call)."""
+    times = np.atleast_1d(np.asarray(times, float))
+    return _time_maps(int(n), int(k), float(dt), tuple(times.tolist()))
+
+
+@functools.lru_cache(maxsize=64)
+def _time_maps(n: int, k: int, dt: float, times: tuple) -> tuple[np.ndarray, np.ndarray]:
     Sx, Su = _knot_maps(n, k, dt)
     nd = max(ND, n + 1)
-    times = np.atleast_1d(np.asarray(times, float))
-    Cx, Cu = np.zeros((nd, times.size, n)), np.zeros((nd, times.size, k))
+    Cx, Cu = np.zeros((nd, len(times), n)), np.zeros((nd, len(times), k))
     for j, t in enumerate(times):
         i = min(max(int(np.ceil(t / dt - 1e-12)) - 1, 0), k - 1)
         E, F = taylor_matrices(n, (t / dt - i) * dt)
@@ -299,12 +305,24 @@ def time_maps(n: int, k: int, dt: float, times) -> tuple[np.ndarray, np.ndarray]
         u[:, i] += F
         Cx[: n + 1, j] = E @ Sx[i]
         Cu[: n + 1, j] = u
-    return Cx, Cu
+    return _frozen(Cx), _frozen(Cu)
+
+
+def _frozen(a: np.ndarray) -> np.ndarray:
+    a.setflags(write=False)
+    return a
 
 
 def point_maps(n: int, k: int, dt: float, fracs) -> tuple[np.ndarray, np.ndarray]:
     """Cx (ND, P, n), Cu (ND, P, k): derivative r of one joint at each point (interval i,
-    fraction f of it, in time order) is Cx[r] x_0 + Cu[r] u for that joint."""
+    fraction f of it, in time order) is Cx[r] x_0 + Cu[r] u for that joint. Read-only and
+    cached, as :func:`time_maps`."""
+    fracs = np.atleast_1d(np.asarray(fracs, float))
+    return _point_maps(int(n), int(k), float(dt), tuple(fracs.tolist()))
+
+
+@functools.lru_cache(maxsize=64)
+def _point_maps(n: int, k: int, dt: float, fracs: tuple) -> tuple[np.ndarray, np.ndarray]:
     Sx, Su = _knot_maps(n, k, dt)
     cx, cu = [], []
     maps = [taylor_matrices(n, f * dt) for f in fracs]
@@ -318,4 +336,4 @@ def point_maps(n: int, k: int, dt: float, fracs) -> tuple[np.ndarray, np.ndarray
     Cx, Cu = np.zeros((nd, P, n)), np.zeros((nd, P, k))
     Cx[: n + 1] = np.transpose(np.array(cx), (1, 0, 2))
     Cu[: n + 1] = np.transpose(np.array(cu), (1, 0, 2))
-    return Cx, Cu
+    return _frozen(Cx), _frozen(Cu)

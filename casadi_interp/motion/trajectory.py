@@ -235,6 +235,20 @@ class Trajectory(Derivatives):
             )
         return steps
 
+    def _dense_grid(self, points_per_interval: int, rate: float) -> tuple[int, np.ndarray]:
+        """(steps per interval, the times of :meth:`dense_times`)."""
+        steps = self._dense_steps(points_per_interval, rate)
+        frac = np.arange(steps, dtype=float) / steps
+        grid = np.empty(self.intervals * steps + 1)
+        np.add(self._knot_times[:-1, None], self.dt * frac[None, :],
+               out=grid[:-1].reshape(self.intervals, steps))  # fmt: skip
+        grid[-1] = self.duration
+        grid[::steps] = self._knot_times  # knots exactly
+        np.clip(grid, 0.0, self.duration, out=grid)
+        if grid.size > 1 and not bool(np.all(grid[1:] > grid[:-1])):  # dt near round-off
+            grid = np.unique(grid)
+        return steps, grid
+
     def dense_times(self, points_per_interval: int = 50, rate: float = 1000.0) -> np.ndarray:
         """Sorted unique sample times over [0, T] that include every knot time.
 
@@ -249,40 +263,37 @@ class Trajectory(Derivatives):
         Raises:
             InputError: on bad arguments, or if more than 10 million points would be produced.
         """
-        steps = self._dense_steps(points_per_interval, rate)
-        frac = np.arange(steps, dtype=float) / steps
-        grid = (self._knot_times[:-1, None] + self.dt * frac[None, :]).ravel()
-        grid = np.append(grid, self.duration)
-        grid[::steps] = self._knot_times  # knots exactly
-        return np.unique(np.clip(grid, 0.0, self.duration))
+        return self._dense_grid(points_per_interval, rate)[1]
 
     def dense_samples(self, points_per_interval: int = 50,
                       rate: float = 1000.0) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
         """(t, D): the times of :meth:`dense_times` and every derivative there as columns,
         D (order+1, dof, N) with ``D[d]`` = ``sample(t)[:, d, :].T`` (to round-off).
 
-        The grid puts the same offsets s_j = j dt / steps into every interval, so each
-        derivative of eqs. (14-15) is one product of the knot coefficients (dof·k, n+1-d) with
-        the fixed powers s_j^p / p! ((n+1-d), steps), instead of a Horner pass per sample."""
-        t = self.dense_times(points_per_interval, rate)
-        steps = self._dense_steps(points_per_interval, rate)
+        The grid puts the same offsets s_j = j dt / steps into every interval, so all
+        derivatives of eqs. (14-15) at all samples are one product of the knot coefficients
+        (dof·k, n+1) with the fixed powers s_j^p / p! shifted per derivative
+        ((n+1), (n+1)·(steps+1)), instead of a Horner pass per sample."""
+        steps, t = self._dense_grid(points_per_interval, rate)
         n, k, m = self.order, self.intervals, self.dof
         if t.shape[0] != k * steps + 1:  # a degenerate grid (dt below round-off): per sample
-            return super().dense_samples(points_per_interval, rate)
+            return t, np.ascontiguousarray(self.sample(t).transpose(1, 2, 0))
         s = self.dt * np.arange(steps + 1, dtype=float) / steps  # the last one: s = dt, t = T
-        powers = np.empty((n + 1, steps + 1))
-        powers[0] = 1.0
+        powers = np.zeros((n + 1, n + 1, steps + 1))  # [p + d, d]: s^p / p!
+        powers[0, 0] = 1.0
         for p in range(1, n + 1):
-            powers[p] = powers[p - 1] * s / p
+            powers[p, 0] = powers[p - 1, 0] * s / p
+        for d in range(1, n + 1):
+            powers[d:, d] = powers[: n + 1 - d, 0]
         # [x_i[0], ..., x_i[n-1], u_i] per interval, as (dof, k, n+1)
         coef = np.concatenate((self._knots[:-1], self.controls[:, None, :]), axis=1)
-        coef = np.ascontiguousarray(coef.transpose(2, 0, 1))
+        coef = coef.transpose(2, 0, 1).reshape(m * k, n + 1)
+        vals = (coef @ powers.reshape(n + 1, -1)).reshape(m, k, n + 1, steps + 1)
         out = np.empty((n + 1, m, k * steps + 1))
-        for d in range(n + 1):
-            vals = (coef[:, :, d:].reshape(m * k, n + 1 - d) @ powers[: n + 1 - d])
-            vals = vals.reshape(m, k, steps + 1)
-            out[d, :, :-1] = vals[:, :, :steps].reshape(m, k * steps)
-            out[d, :, -1] = vals[:, -1, steps]
+        s0, s1, s2 = out.strides  # out[:, :, :-1] seen as (n+1, dof, k, steps): a view
+        body = np.lib.stride_tricks.as_strided(out, (n + 1, m, k, steps), (s0, s1, steps * s2, s2))
+        np.copyto(body, vals[:, :, :, :steps].transpose(2, 0, 1, 3))
+        out[:, :, -1] = vals[:, -1, :, steps].T
         return t, out
 
     def with_robot(self, robot: object | None) -> Trajectory:

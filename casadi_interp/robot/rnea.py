@@ -8,10 +8,13 @@ recursion is Featherstone's spatial-vector RNEA (Rigid Body Dynamics Algorithms,
     v_i = X_i v_λ + S_i q̇_i,   a_i = X_i a_λ + S_i q̈_i + v_i ×ₘ S_i q̇_i,   a_0 = −a_gravity
     f_i = I_i a_i + v_i ×_f I_i v_i,   τ_i = S_iᵀ f_i,   f_λ += X_iᵀ f_i,
 
-in each link's frame turned so that its joint axis is z: then X_i is a constant 6×6 matrix
-(one BLAS product over all samples) followed by a rotation about z (revolute) or a shift along
-z (prismatic) that costs a few length-N array operations, and S_i is a unit vector. A single
-state is the batch of one.
+in each link's frame turned so that its joint axis is z. There X_i is a constant 6×6 matrix
+followed by a rotation about z (revolute) or a shift along z (prismatic), which is linear in
+(cos q, sin q) or in q: so each joint costs one BLAS product of constant stacked matrices over
+all samples, then a few length-N array operations that scale the product's rows by cos q_i,
+sin q_i or q_i. The bias force v ×_f I v is a constant matrix times the 18 products ω_a ω_b and
+ω_a u_b (the terms u_a u_b cancel), so it joins the inertia in one more product. A single state
+is the batch of one.
 """
 
 from __future__ import annotations
@@ -22,12 +25,12 @@ import numpy as np
 
 __all__ = ["inverse_dynamics", "inverse_dynamics_cols"]
 
-# Spatial vectors are (6, …) arrays with interleaved rows (ωx, vx, ωy, vy, ωz, vz): viewed as
-# (3, 2, …) the first index is the axis, the second angular/linear, so a rotation about z
-# touches the contiguous row blocks [0:2] (x) and [2:4] (y) only.
-_PERM = np.zeros((6, 6))
-_PERM[[0, 2, 4], [0, 1, 2]] = 1.0
-_PERM[[1, 3, 5], [3, 4, 5]] = 1.0
+# Spatial vectors are (6, …) arrays in the row order (ωx, ωy, vx, vy, ωz, vz): a rotation about
+# z mixes the pairs (x, y) of rows 0:4 only, and a shift along z rows 2:4 only.
+_ORDER = np.array([0, 1, 3, 4, 2, 5])  # row r holds component _ORDER[r] of (ω; v)
+_P = np.eye(6)[_ORDER]
+_J = np.array([[0, 1, 0, 0], [-1, 0, 0, 0], [0, 0, 0, 1], [0, 0, -1, 0]], float)  # (y, −x)
+_W, _U = np.array([0, 1, 4]), np.array([2, 3, 5])  # rows of ω and of the linear part
 
 _CACHE: OrderedDict[str, tuple] = OrderedDict()
 _CACHE_SIZE = 16
@@ -48,14 +51,20 @@ def _z_to(axis: np.ndarray) -> np.ndarray:
     return np.column_stack([u, np.cross(a, u), a])
 
 
-def _interleave(M: np.ndarray) -> np.ndarray:
-    """A 6×6 matrix on (ω; v) block vectors as one on interleaved vectors."""
-    return _PERM @ M @ _PERM.T
+def _cross_force(v: np.ndarray) -> np.ndarray:
+    """v ×_f as a 6×6 matrix on (n; f), for v = (ω; u)."""
+    w, u = _skew(v[:3]), _skew(v[3:])
+    return np.block([[w, u], [np.zeros((3, 3)), w]])
 
 
 def _constants(robot) -> tuple:
-    """(per joint (revolute?, X (6, 6), I (6, 6)), base acceleration (6,)), interleaved, in the
-    axis-aligned link frames; cached per robot fingerprint."""
+    """(per joint (revolute?, forward F, force G, backward B), base acceleration (6,)), in the
+    row order above and the axis-aligned link frames; cached per robot fingerprint.
+
+    F (10 or 8, 6): [X; J X_xy] (revolute: rows scaled by cos, sin) or [X; K X] (prismatic,
+    scaled by q); G (6, 24): [I | bias coefficients of ω_a ω_b | of ω_a u_b]; B (6, 10 or 8):
+    X_iᵀ with the rotation about (shift along) z, on the rows [c f_xy; s f_xy; f_z] or
+    [f; q f_vy; q f_vx]."""
     key = robot.fingerprint
     hit = _CACHE.get(key)
     if hit is not None:
@@ -63,93 +72,110 @@ def _constants(robot) -> tuple:
         return hit
     joints = []
     C_parent = np.eye(3)
+    eye = np.eye(6)
     for joint, link in zip(robot.joints, robot.links):
         C = _z_to(joint.axis)
         E = (C_parent.T @ joint.origin[:3, :3] @ C).T  # parent' → child' coordinates
         r = C_parent.T @ joint.origin[:3, 3]  # child origin in parent' coordinates
-        X = np.block([[E, np.zeros((3, 3))], [-E @ _skew(r), E]])
+        X = _P @ np.block([[E, np.zeros((3, 3))], [-E @ _skew(r), E]]) @ _P.T
         c, m = C.T @ link.com, link.mass
         cx = _skew(c)
         Ic = C.T @ link.inertia @ C
-        inertia = np.block([[Ic + m * cx @ cx.T, m * cx], [m * cx.T, m * np.eye(3)]])
-        joints.append((joint.kind == "revolute", _interleave(X), _interleave(inertia)))
+        inertia = _P @ np.block([[Ic + m * cx @ cx.T, m * cx], [m * cx.T, m * np.eye(3)]]) @ _P.T
+        bias = np.empty((6, 6, 6))  # (v ×_f I v)_k = Σ_ab bias[k, a, b] v_a v_b
+        for a in range(6):
+            bias[:, a, :] = _P @ _cross_force(_P.T @ eye[a]) @ _P.T @ inertia
+        ww = bias[:, _W[:, None], _W[None, :]].reshape(6, 9)
+        wu = (bias[:, _W[:, None], _U[None, :]] + bias[:, _U[None, :], _W[:, None]]).reshape(6, 9)
+        G = np.ascontiguousarray(np.hstack([inertia, ww, wu]))
+        XT = X.T
+        if joint.kind == "revolute":  # Rz(q)ᵀ: (x, y) → c (x, y) + s (y, −x)
+            F = np.vstack([X, _J @ X[0:4]])
+            B = np.hstack([XT[:, 0:4], -XT[:, 0:4] @ _J, XT[:, 4:6]])
+        else:  # shifted by q along z: v_xy += q (ω_y, −ω_x); back: n_xy += q (−f_y, f_x)
+            K = np.zeros((2, 6))
+            K[0, 1], K[1, 0] = 1.0, -1.0
+            F = np.vstack([X, K @ X])
+            B = np.hstack([XT, -XT[:, 0:1], XT[:, 1:2]])
+        joints.append((joint.kind == "revolute", F, G, B))
         C_parent = C
     a0 = np.zeros(6)
-    a0[1::2] = -(robot.base[:3, :3].T @ robot.gravity)  # gravity as an upward base acceleration
-    out = (tuple(joints), a0)
+    a0[3:] = -(robot.base[:3, :3].T @ robot.gravity)  # gravity as an upward base acceleration
+    out = (tuple(joints), _P @ a0)
     _CACHE[key] = out
     while len(_CACHE) > _CACHE_SIZE:
         _CACHE.popitem(last=False)
     return out
 
 
-def _cross(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> np.ndarray:
-    """a × b along the first axis (length 3) of broadcastable operands, into ``out``."""
-    tmp = np.empty_like(out[0])
-    for k, (i, j) in enumerate(((1, 2), (2, 0), (0, 1))):
-        np.multiply(a[i], b[j], out=out[k])
-        np.multiply(a[j], b[i], out=tmp)
-        out[k] -= tmp
-    return out
-
-
-def inverse_dynamics_cols(robot, q, qd, qdd) -> np.ndarray:
+def inverse_dynamics_cols(robot, q, qd, qdd, cos_sin=None) -> np.ndarray:
     """τ (m, N) for joint positions, velocities and accelerations of shape (m, N) (one column
-    per sample: the layout of the dense check)."""
+    per sample: the layout of the dense check). ``cos_sin``: (cos q, sin q) when the caller
+    has them (the dense check gets them cheaper along its grid), else computed here."""
     q, qd, qdd = (np.asarray(x, float) for x in (q, qd, qdd))
     m, N = q.shape
     joints, a0 = _constants(robot)
-    rates = np.stack([qd, qdd], axis=1)  # (m, 2, N): S q̇ and S q̈ per joint
-    c, s = np.cos(q), np.sin(q)
-    va = np.zeros((6, 2, N))  # [:, 0] the velocity v, [:, 1] the acceleration a
-    forces, tmp = [], np.empty((2, 2, N))
-    for i, (revolute, X, inertia) in enumerate(joints):
-        if i == 0:  # the base is at rest: v = 0, a = −a_gravity
-            va[:, 1] = (X @ a0)[:, None]
+    c, s = (np.cos(q), np.sin(q)) if cos_sin is None else cos_sin
+    W = np.empty((6, 2, N))  # [:, 0] the velocity v, [:, 1] the acceleration a
+    v, a = W[:, 0], W[:, 1]
+    tmp = np.empty((4, 2, N))
+    buf = np.empty((24, N))  # [a; ω_a ω_b; ω_a u_b]
+    products = buf[6:].reshape(2, 3, 3, N)
+    forces = []
+    for i, (revolute, F, G, _) in enumerate(joints):
+        if i == 0:  # the base is at rest: v = S q̇, a = X a0 (turned) + S q̈, no v ×ₘ S q̇
+            Y = F @ a0
+            v[:] = 0.0
+            if revolute:
+                np.multiply.outer(Y[0:4], c[0], out=a[0:4])
+                a[0:4] += np.multiply.outer(Y[6:10], s[0])
+                a[4:6] = Y[4:6, None]
+            else:
+                a[:] = Y[0:6, None]
+                a[2:4] += np.multiply.outer(Y[6:8], q[0])
         else:
-            va = (X @ va.reshape(6, 2 * N)).reshape(6, 2, N)
-        x, y = va[0:2], va[2:4]  # x and y rows of both v and a
-        if revolute:  # coordinates after turning by q about z: Rz(q)ᵀ on ω and v alike
-            np.multiply(x, s[i], out=tmp)
-            x *= c[i]
-            x += y * s[i]
-            y *= c[i]
-            y -= tmp
-            va[4] += rates[i]  # ω_z += q̇ (v), q̈ (a)
-            va[0:2, 1] += qd[i] * va[2:4, 0]  # a += v ×ₘ (ẑ q̇), angular and linear rows
-            va[2:4, 1] -= qd[i] * va[0:2, 0]
-        else:  # shifted by q along z: v_lin −= q ẑ × ω
-            va[1] += q[i] * va[2]
-            va[3] -= q[i] * va[0]
-            va[5] += rates[i]
-            va[1, 1] += qd[i] * va[2, 0]  # a_lin += ω × ẑ q̇
-            va[3, 1] -= qd[i] * va[0, 0]
-        h = (inertia @ va.reshape(6, 2 * N)).reshape(3, 2, 2, N)  # [axis, ang/lin, I v / I a]
-        v3 = va[:, 0].reshape(3, 2, N)
-        f = np.empty((3, 2, N))
-        _cross(v3[:, :1], h[:, :, 0], f)  # [ω × h_ω, ω × h_v]
-        f += h[:, :, 1]
-        f[:, 0] += _cross(v3[:, 1], h[:, 1, 0], np.empty((3, N)))  # + v × h_v (angular)
-        forces.append(f.reshape(6, N))
+            Y = (F @ W.reshape(6, 2 * N)).reshape(-1, 2, N)
+            if revolute:
+                np.multiply(Y[0:4], c[i], out=W[0:4])
+                np.multiply(Y[6:10], s[i], out=tmp)
+                W[0:4] += tmp
+                W[4:6] = Y[4:6]
+            else:
+                W[:] = Y[0:6]
+                W[2:4] += q[i] * Y[6:8]
+        z = 4 if revolute else 5  # the row of S_i
+        v[z] += qd[i]
+        a[z] += qdd[i]
+        if i:  # a += v ×ₘ S q̇: ω × ẑ and v × ẑ (revolute), ω × ẑ on the linear part
+            if revolute:
+                a[0:4:2] += qd[i] * v[1:4:2]
+                a[1:4:2] -= qd[i] * v[0:4:2]
+            else:
+                a[2] += qd[i] * v[1]
+                a[3] -= qd[i] * v[0]
+        buf[0:6] = a
+        w = v[_W]
+        np.multiply(w[:, None], w[None], out=products[0])
+        np.multiply(w[:, None], v[_U][None], out=products[1])
+        forces.append(G @ buf)
     tau = np.empty((m, N))
-    ftmp = np.empty((2, N))
+    back = np.empty((10, N))
     for i in reversed(range(m)):
-        revolute, X, _ = joints[i]
+        revolute, _, _, B = joints[i]
         f = forces[i]
         tau[i] = f[4] if revolute else f[5]  # Sᵀ f: the moment about / the force along z
         if i == 0:
             break
-        x, y = f[0:2], f[2:4]
-        if revolute:  # Rz(q) on both parts
-            np.multiply(x, s[i], out=ftmp)
-            x *= c[i]
-            x -= y * s[i]
-            y *= c[i]
-            y += ftmp
-        else:  # n += q ẑ × f_lin
-            f[0] -= q[i] * f[3]
-            f[2] += q[i] * f[1]
-        forces[i - 1] += X.T @ f
+        if revolute:
+            np.multiply(f[0:4], c[i], out=back[0:4])
+            np.multiply(f[0:4], s[i], out=back[4:8])
+            back[8:10] = f[4:6]
+            forces[i - 1] += B @ back
+        else:
+            back[0:6] = f
+            np.multiply(f[3], q[i], out=back[6])
+            np.multiply(f[2], q[i], out=back[7])
+            forces[i - 1] += B @ back[:8]
     return tau
 
 
