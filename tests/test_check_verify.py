@@ -143,3 +143,143 @@ def test_numpy_flange_pose_and_twist_equal_the_robots():
             T, tw = verify.flange_pose_twist(robot, q, qd)
             assert np.abs(T - robot.fk(q)).max() <= 1e-12
             assert np.abs(tw - robot.twist(q, qd)).max() <= 1e-12
+
+
+# ---- against Pinocchio and a plain per-sample loop (no code of this package in the oracle) ----
+
+
+def _ur5_with_pinocchio():
+    """The UR5 URDF chain and Pinocchio's τ(q, q̇, q̈) of the same chain (gravity in base axes)."""
+    pin = pytest.importorskip("pinocchio")
+    from .oracles import UR5, pin_q, pin_reduced, pin_v
+
+    robot = ci.load_robot(str(UR5), base="base_link", tip="tool0")
+    model = pin_reduced(UR5, robot)
+    data = model.createData()
+    fb = model.getFrameId("base_link")
+    pin.framesForwardKinematics(model, data, pin.neutral(model))
+    model.gravity.linear = data.oMf[fb].rotation @ robot.gravity
+
+    def tau(q, qd, qdd):
+        return pin.rnea(model, data, pin_q(model, robot, q), pin_v(model, robot, qd),
+                        pin_v(model, robot, qdd)).copy()  # fmt: skip
+
+    return robot, tau
+
+
+def _plain_samples(X0: np.ndarray, U: np.ndarray, T: float, t: np.ndarray) -> np.ndarray:
+    """q, q̇, …, q^(n) at the times t (N, n+1, dof) from the definition (eqs. 14-15): the knots
+    stepped one interval at a time, then each sample's Taylor sum, in plain loops."""
+    from math import factorial
+
+    n, k = X0.shape[0], U.shape[0]
+    dt = T / k
+    knots = [np.array(X0, float)]
+    for i in range(k):
+        x = knots[-1]
+        knots.append(np.array([sum(dt ** (j - d) / factorial(j - d) * x[j] for j in range(d, n))
+                               + dt ** (n - d) / factorial(n - d) * U[i] for d in range(n)]))
+    out = np.empty((len(t), n + 1, X0.shape[1]))
+    for s_i, ts in enumerate(t):
+        i = min(int(ts // dt), k - 1)
+        s, x = ts - i * dt, knots[i]
+        for d in range(n + 1):
+            out[s_i, d] = (sum(s ** (j - d) / factorial(j - d) * x[j] for j in range(d, n))
+                           + s ** (n - d) / factorial(n - d) * U[i])  # fmt: skip
+    return out
+
+
+def _plain_check(robot, t, S, tau):
+    """The dense check's limit decisions written out per quantity, joint and sample: {(joint,
+    quantity): (time, value, limit)} of the worst excess beyond the slack, and max_ratio."""
+    lim, n = robot.limits, S.shape[1] - 1
+    rows = [(name, S[:, d], lo, hi) for d, (name, lo, hi) in enumerate(
+        [("position", lim.q_min, lim.q_max), ("velocity", -lim.v_max, lim.v_max),
+         ("acceleration", -lim.a_max, lim.a_max), ("jerk", -lim.j_max, lim.j_max)]) if d <= n]
+    rows.append(("torque", tau, -lim.tau_max, lim.tau_max))
+    rows = [r for r in rows if np.isfinite(r[2]).any() or np.isfinite(r[3]).any()]
+    hits, ratios = {}, {}
+    for name, vals, lo, hi in rows:
+        worst_ratio = 0.0
+        for j in range(robot.dof):
+            lo_s = lo[j] - verify.LIMIT_RTOL * abs(lo[j]) - verify.LIMIT_ATOL
+            hi_s = hi[j] + verify.LIMIT_RTOL * abs(hi[j]) + verify.LIMIT_ATOL
+            best, at = 0.0, None
+            for i in range(len(t)):
+                v = vals[i, j]
+                ratio = (abs(v - 0.5 * (lo[j] + hi[j])) / (0.5 * (hi[j] - lo[j]))
+                         if name == "position" else abs(v) / hi[j])  # fmt: skip
+                worst_ratio = max(worst_ratio, ratio)
+                over = max(v - hi_s, lo_s - v)
+                if over > best:
+                    best, at = over, i
+            if at is not None:
+                v = vals[at, j]
+                hits[(j, name)] = (t[at], v, hi[j] if v > hi[j] else lo[j])
+        ratios[name] = worst_ratio
+    return hits, ratios
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_dense_check_equals_pinocchio_and_a_plain_loop_on_the_ur5_urdf(seed):
+    """Random order-4 motions of the UR5 URDF from a moving start (torque limits lowered so
+    that several joints break them): every violation (joint, quantity, sample time, value,
+    limit) and every max_ratio equal a plain per-sample loop on Pinocchio's RNEA and the
+    trajectory's definition."""
+    import dataclasses
+
+    robot, pin_tau = _ur5_with_pinocchio()
+    robot = dataclasses.replace(robot, limits=dataclasses.replace(
+        robot.limits, tau_max=0.5 * robot.limits.tau_max))  # fmt: skip
+    rng = np.random.default_rng(seed)
+    X0 = np.vstack([rng.uniform(-1.5, 1.5, robot.dof), rng.normal(scale=0.5, size=(3, robot.dof))])
+    U = rng.normal(scale=60.0, size=(6, robot.dof))
+    traj = Trajectory(1.7, X0, U, robot=robot)
+    chk = verify.check(traj, robot, ci.paper_target())
+    t = traj.dense_times()
+    assert len(t) == chk.n_samples >= 1700
+    S = _plain_samples(X0, U, 1.7, t)
+    tau = np.array([pin_tau(*s[:3]) for s in S])
+    hits, ratios = _plain_check(robot, t, S, tau)
+    got = {(v.joint_index, v.quantity): v for v in chk.violations}
+    assert got.keys() == hits.keys() and len(hits) >= 3
+    assert {q for _, q in hits} >= {"torque"}
+    for key, (time, value, limit) in hits.items():
+        v = got[key]
+        assert (v.time, v.limit) == (time, limit), key
+        assert abs(v.value - value) <= 1e-9 * (1 + abs(value)), key
+    assert chk.max_ratio.keys() == ratios.keys()
+    for key, r in ratios.items():
+        assert abs(chk.max_ratio[key] - r) <= 1e-9 * (1 + r), key
+
+
+def test_a_torque_limit_broken_only_between_knots_is_found_at_its_sample():
+    """τ_max of one UR5 joint set between its largest |τ| at the knots and on the dense grid
+    (Pinocchio): the check names that joint's torque at a time away from every knot, with
+    Pinocchio's value there; the same check on the knots alone finds nothing."""
+    import dataclasses
+
+    robot, pin_tau = _ur5_with_pinocchio()
+    rng = np.random.default_rng(7)
+    X0 = np.vstack([rng.uniform(-1.0, 1.0, robot.dof), np.zeros((3, robot.dof))])
+    U = rng.normal(scale=40.0, size=(5, robot.dof))
+    traj = Trajectory(2.0, X0, U, robot=robot)
+    t = traj.dense_times()
+    S = _plain_samples(X0, U, 2.0, t)
+    tau = np.abs(np.array([pin_tau(*s[:3]) for s in S]))
+    on_knots = np.isin(t, traj.knot_times)
+    dense, knots = tau.max(axis=0), tau[on_knots].max(axis=0)
+    j = int(np.argmax(dense / knots))
+    assert dense[j] > 1.01 * knots[j]
+    limit = np.full(robot.dof, 1e6)
+    limit[j] = 0.5 * (dense[j] + knots[j])
+    robot = dataclasses.replace(robot, limits=dataclasses.replace(robot.limits, tau_max=limit))
+    chk = verify.check(traj, robot, ci.paper_target())
+    hits = [v for v in chk.violations if v.quantity == "torque"]
+    assert [v.joint_index for v in hits] == [j]
+    i = int(np.argmax(tau[:, j]))
+    assert hits[0].time == t[i] and np.min(np.abs(traj.knot_times - hits[0].time)) > 1e-3
+    assert abs(abs(hits[0].value) - tau[i, j]) <= 1e-9 * tau[i, j]
+    coarse = verify.check(traj, robot, ci.paper_target(), points_per_interval=1, rate=1e-3)
+    assert coarse.n_samples == traj.intervals + 1
+    assert not [v for v in coarse.violations if v.quantity == "torque"]
