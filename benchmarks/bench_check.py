@@ -373,10 +373,13 @@ def main(argv=None) -> int:
             raise SystemExit(f"{name}: the clearance report differs: {rep_new} != {rep_old}")
         m = interleaved(timed_calls(robot, traj, tg, new), a.runs)
         rows.append({"plan": name, "samples": new.n_samples, "success": res.success, **m})
+    ci.plan(robot, table4, 2.0, codegen=True)  # compiled once (disk cache) before timing
     whole = interleaved({"plan": lambda: ci.plan(robot, table4, 2.0),
                          "plan, clearance read": lambda: dict(ci.plan(robot, table4, 2.0)
-                                                              .clearance)}, a.runs)  # fmt: skip
-    plan_t = whole["plan"]
+                                                              .clearance),
+                         "plan codegen": lambda: ci.plan(robot, table4, 2.0, codegen=True),
+                         }, a.runs)  # fmt: skip
+    plan_t, cg_t = whole["plan"], whole["plan codegen"]
 
     def med(key, sel):
         return statistics.median(r[key] for r in sel)
@@ -386,10 +389,11 @@ def main(argv=None) -> int:
              f"{cpu_model()}, {os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f};"
              f" Python {platform.python_version()}, numpy {np.__version__}; commit {commit()};"
              f" {a.runs} interleaved runs per plan, seed {a.seed}. Baseline: the frozen cf12bfe"
-             " code in this file.", "", yardstick.line(yard), "",
-             "| plans | samples | clock | old check [ms] | check [ms] | old/new |"
-             " old report [ms] | report [ms] | old/new | check + report [ms] |",
-             "|---|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
+             " per-sample code in this file.", "", yardstick.line(yard), "",
+             "| plans | samples | clock | old check [ms] | check [ms] | old/new | check / Y |"
+             " old report [ms] | report [ms] | old/new | check + report [ms] | (check +"
+             " report) / Y |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
     for label, sel in groups:
         if not sel:
             continue
@@ -397,18 +401,29 @@ def main(argv=None) -> int:
             oc, nc, orp, nr = (med(k + suffix, sel) * 1e3
                                for k in ("old check", "check", "old report", "report"))
             lines.append(f"| {label} | {int(med('samples', sel))} | {clock} | {oc:.3f} |"
-                         f" {nc:.3f} | {oc / nc:.2f} | {orp:.3f} | {nr:.3f} | {orp / nr:.2f} |"
-                         f" {nc + nr:.3f} |")  # fmt: skip
+                         f" {nc:.3f} | {oc / nc:.2f} | {nc / 1e3 / yard:.4f} | {orp:.3f} |"
+                         f" {nr:.3f} | {orp / nr:.2f} | {nc + nr:.3f} |"
+                         f" {(nc + nr) / 1e3 / yard:.4f} |")  # fmt: skip
     t4 = rows[0]
     pc = whole["plan cpu"]
-    lines += ["", f"Whole default Table IV plan (`ci.plan`, median of {a.runs}):"
-              f" {plan_t * 1e3:.2f} ms wall (= {plan_t / yard:.3f} Y), {pc * 1e3:.2f} ms CPU."
-              f" Its check (CPU)"
-              f" {t4['check cpu'] * 1e3:.3f} ms = {t4['check cpu'] / pc:.1%} of that (the old"
-              f" check {t4['old check cpu'] * 1e3:.3f} ms). The report is made only when"
-              " `result.clearance` is first read: the plan with its clearance read"
-              f" {whole['plan, clearance read'] * 1e3:.2f} ms wall,"
-              f" {whole['plan, clearance read cpu'] * 1e3:.2f} ms CPU.",
+    target = yardstick.REFERENCE_S
+    lines += ["", f"Whole Table IV plans (`ci.plan(robot, paper_target(), 2.0)`, median of"
+              f" {a.runs}, interleaved):", "",
+              "| plan | wall [ms] | / Y | CPU [ms] | issue target (at Y = 200 ms) |",
+              "|---|---|---|---|---|",
+              f"| in memory | {plan_t * 1e3:.2f} | {plan_t / yard:.4f} | {pc * 1e3:.2f} |"
+              f" ≤ 10 ms = {0.010 / target:.4f} Y |",
+              f"| in memory, `result.clearance` read | {whole['plan, clearance read'] * 1e3:.2f}"
+              f" | {whole['plan, clearance read'] / yard:.4f} |"
+              f" {whole['plan, clearance read cpu'] * 1e3:.2f} | |",
+              f"| `codegen=True` | {cg_t * 1e3:.2f} | {cg_t / yard:.4f} |"
+              f" {whole['plan codegen cpu'] * 1e3:.2f} | ≤ 2.5 ms = {0.0025 / target:.4f} Y"
+              " (issue 19), ≤ 2 ms (issue 21) |", "",
+              f"The Table IV check (CPU) {t4['check cpu'] * 1e3:.3f} ms ="
+              f" {t4['check cpu'] / pc:.1%} of the in-memory plan (the old check"
+              f" {t4['old check cpu'] * 1e3:.3f} ms); issue 21's target for the check and the"
+              f" report: ≤ 1 ms = {0.001 / target:.4f} Y. The report is made only when"
+              " `result.clearance` (or the summary) is first read.",
               "Every plan: the same violations, ratios and goal errors by both checks, the same"
               " clearance report (1e-12 m)."]  # fmt: skip
     text = "\n".join(lines)
