@@ -58,8 +58,9 @@ def _cross_force(v: np.ndarray) -> np.ndarray:
 
 
 def _constants(robot) -> tuple:
-    """(per joint (revolute?, forward F, force G, backward B), base acceleration (6,)), in the
-    row order above and the axis-aligned link frames; cached per robot fingerprint.
+    """(per joint (revolute?, forward F, force G, backward B), (joint 0's F times the base
+    acceleration, whether q_0 turns it, the column of ω_z² in G)), in the row order above and
+    the axis-aligned link frames; cached per robot fingerprint.
 
     F (10 or 8, 6): [X; J X_xy] (revolute: rows scaled by cos, sin) or [X; K X] (prismatic,
     scaled by q); G (6, 24): [I | bias coefficients of ω_a ω_b | of ω_a u_b]; B (6, 10 or 8):
@@ -101,21 +102,26 @@ def _constants(robot) -> tuple:
         C_parent = C
     a0 = np.zeros(6)
     a0[3:] = -(robot.base[:3, :3].T @ robot.gravity)  # gravity as an upward base acceleration
-    out = (tuple(joints), _P @ a0)
+    rows = joints[0][1] @ (_P @ a0)  # joint 0's F on the base acceleration
+    turned = joints[0][0] and bool(np.any(rows[0:4]) or np.any(rows[6:10]))
+    zz = 6 + 3 * 2 + 2  # the column of ω_z ω_z in G
+    out = (tuple(joints), (rows, turned, zz))
     _CACHE[key] = out
     while len(_CACHE) > _CACHE_SIZE:
         _CACHE.popitem(last=False)
     return out
 
 
-def inverse_dynamics_cols(robot, q, qd, qdd, cos_sin=None) -> np.ndarray:
+def inverse_dynamics_cols(robot, q, qd, qdd) -> np.ndarray:
     """τ (m, N) for joint positions, velocities and accelerations of shape (m, N) (one column
-    per sample: the layout of the dense check). ``cos_sin``: (cos q, sin q) when the caller
-    has them (the dense check gets them cheaper along its grid), else computed here."""
+    per sample: the layout of the dense check)."""
     q, qd, qdd = (np.asarray(x, float) for x in (q, qd, qdd))
     m, N = q.shape
-    joints, a0 = _constants(robot)
-    c, s = (np.cos(q), np.sin(q)) if cos_sin is None else cos_sin
+    joints, (base_rows, turned, zz) = _constants(robot)
+    c, s = np.empty((m, N)), np.empty((m, N))
+    first = 0 if turned else 1  # cos q_0, sin q_0 only where gravity does not lie on axis 0
+    np.cos(q[first:], out=c[first:])
+    np.sin(q[first:], out=s[first:])
     W = np.empty((6, 2, N))  # [:, 0] the velocity v, [:, 1] the acceleration a
     v, a = W[:, 0], W[:, 1]
     tmp = np.empty((4, 2, N))
@@ -123,36 +129,44 @@ def inverse_dynamics_cols(robot, q, qd, qdd, cos_sin=None) -> np.ndarray:
     products = buf[6:].reshape(2, 3, 3, N)
     forces = []
     for i, (revolute, F, G, _) in enumerate(joints):
-        if i == 0:  # the base is at rest: v = S q̇, a = X a0 (turned) + S q̈, no v ×ₘ S q̇
-            Y = F @ a0
-            v[:] = 0.0
-            if revolute:
-                np.multiply.outer(Y[0:4], c[0], out=a[0:4])
-                a[0:4] += np.multiply.outer(Y[6:10], s[0])
-                a[4:6] = Y[4:6, None]
-            else:
-                a[:] = Y[0:6, None]
-                a[2:4] += np.multiply.outer(Y[6:8], q[0])
-        else:
-            Y = (F @ W.reshape(6, 2 * N)).reshape(-1, 2, N)
-            if revolute:
-                np.multiply(Y[0:4], c[i], out=W[0:4])
-                np.multiply(Y[6:10], s[i], out=tmp)
-                W[0:4] += tmp
-                W[4:6] = Y[4:6]
-            else:
-                W[:] = Y[0:6]
-                W[2:4] += q[i] * Y[6:8]
         z = 4 if revolute else 5  # the row of S_i
+        if i == 0:  # the base is at rest: v = S q̇, a = X a0 (turned) + S q̈, no v ×ₘ S q̇
+            v[:] = 0.0
+            if revolute and turned:
+                np.multiply.outer(base_rows[0:4], c[0], out=a[0:4])
+                a[0:4] += np.multiply.outer(base_rows[6:10], s[0])
+                a[4:6] = base_rows[4:6, None]
+            elif revolute:
+                a[:] = base_rows[0:6, None]
+            else:
+                a[:] = base_rows[0:6, None]
+                a[2:4] += np.multiply.outer(base_rows[6:8], q[0])
+            v[z] = qd[0]
+            a[z] += qdd[0]
+            # v = S q̇ alone: of the bias products only ω_z² (revolute) is not zero
+            f = G[:, 0:6] @ a
+            if revolute:
+                f += np.multiply.outer(G[:, zz], qd[0] * qd[0])
+            forces.append(f)
+            continue
+        Y = (F @ W.reshape(6, 2 * N)).reshape(-1, 2, N)
+        if revolute:
+            np.multiply(Y[0:4], c[i], out=W[0:4])
+            np.multiply(Y[6:10], s[i], out=tmp)
+            W[0:4] += tmp
+            W[4:6] = Y[4:6]
+        else:
+            W[:] = Y[0:6]
+            W[2:4] += q[i] * Y[6:8]
         v[z] += qd[i]
         a[z] += qdd[i]
-        if i:  # a += v ×ₘ S q̇: ω × ẑ and v × ẑ (revolute), ω × ẑ on the linear part
-            if revolute:
-                a[0:4:2] += qd[i] * v[1:4:2]
-                a[1:4:2] -= qd[i] * v[0:4:2]
-            else:
-                a[2] += qd[i] * v[1]
-                a[3] -= qd[i] * v[0]
+        # a += v ×ₘ S q̇: ω × ẑ and v × ẑ (revolute), ω × ẑ on the linear part (prismatic)
+        if revolute:
+            a[0:4:2] += qd[i] * v[1:4:2]
+            a[1:4:2] -= qd[i] * v[0:4:2]
+        else:
+            a[2] += qd[i] * v[1]
+            a[3] -= qd[i] * v[0]
         buf[0:6] = a
         w = v[_W]
         np.multiply(w[:, None], w[None], out=products[0])
