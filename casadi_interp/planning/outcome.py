@@ -133,8 +133,8 @@ def goal_collision(robot: Robot, case: Case) -> str:
 def clearance_report(robot: Robot, traj: Trajectory, chk: verify.Check) -> dict[str, float]:
     """The result's clearance report: the link axes on a 100 Hz grid (~1 ms), and the exact
     capsule distances of the dense check where a workspace was given."""
-    t = traj.dense_times(5, 100.0)
-    out = report(robot, t, traj.position(t))
+    t, D = traj.dense_samples(5, 100.0)
+    out = report(robot, t, np.ascontiguousarray(D[0].T))
     out.update(chk.clearance)
     return out
 
