@@ -9,6 +9,7 @@ JointTarget with q̇* = 0 and ``end="smooth"`` (q̈(T) = 0, n ≥ 3) must be hel
 
 from __future__ import annotations
 
+import functools
 import logging
 from typing import Any
 
@@ -45,13 +46,28 @@ def _say(robot: Any, tau: np.ndarray, bad: list[int], where: str, extra: str) ->
             f" higher tau_max (robot.with_limits) would)")  # fmt: skip
 
 
+def _start_torque(robot: Any, X0: np.ndarray) -> np.ndarray:
+    """τ(0) = RNEA(q0, q̇0, q̈0) (read-only), remembered for the last 64 (robot, start) pairs:
+    a batch or a benchmark plans many goals from one start."""
+    X = np.ascontiguousarray(X0[:3], float)
+    return _torque_at(robot, X.tobytes(), X.shape)
+
+
+@functools.lru_cache(maxsize=64)
+def _torque_at(robot: Any, state: bytes, shape: tuple[int, int]) -> np.ndarray:
+    q, qd, qdd = np.frombuffer(state).reshape(shape)  # a Robot hashes by its fingerprint
+    tau = rnea.inverse_dynamics(robot, q[None], qd[None], qdd[None])[0]
+    tau.setflags(write=False)
+    return tau
+
+
 def cannot_hold_reason(robot: Any, X0: np.ndarray, target: Any, end: str = "free") -> str:
     """Why the start state ``X0`` (order, dof), or the goal ``target`` at rest, cannot be
     held within τ_max (see the module docstring); "" when nothing rules the plan out."""
     order = X0.shape[0]
     if order < 3:
         return ""
-    tau = rnea.inverse_dynamics(robot, X0[0][None], X0[1][None], X0[2][None])[0]
+    tau = _start_torque(robot, X0)
     bad = over_limit(robot, tau)
     if bad:
         at_rest = not np.any(X0[1:3])

@@ -265,7 +265,7 @@ def knot_states(start: Any, controls: Any, dt: float) -> np.ndarray:
     out = np.empty((u.shape[0] + 1, n, m))
     out[0] = x0
     for i in range(u.shape[0]):
-        out[i + 1] = a_mat @ out[i] + np.outer(b_vec, u[i])
+        out[i + 1] = a_mat @ out[i] + b_vec[:, None] * u[i]
     return out
 
 
