@@ -25,12 +25,13 @@ import numpy as np
 
 __all__ = ["inverse_dynamics", "inverse_dynamics_cols"]
 
-# Spatial vectors are (6, …) arrays in the row order (ωx, ωy, vx, vy, ωz, vz): a rotation about
-# z mixes the pairs (x, y) of rows 0:4 only, and a shift along z rows 2:4 only.
-_ORDER = np.array([0, 1, 3, 4, 2, 5])  # row r holds component _ORDER[r] of (ω; v)
+# Spatial vectors are (6, …) arrays in the row order (ωz, ωx, ωy, vx, vy, vz): ω is rows 0:3,
+# the linear part rows 3:6, a rotation about z mixes the pairs (x, y) of rows 1:5 only and a
+# shift along z rows 3:5 only.
+_ORDER = np.array([2, 0, 1, 3, 4, 5])  # row r holds component _ORDER[r] of (ω; v)
 _P = np.eye(6)[_ORDER]
 _J = np.array([[0, 1, 0, 0], [-1, 0, 0, 0], [0, 0, 0, 1], [0, 0, -1, 0]], float)  # (y, −x)
-_W, _U = np.array([0, 1, 4]), np.array([2, 3, 5])  # rows of ω and of the linear part
+_W, _U = np.arange(3), np.arange(3, 6)  # rows of ω and of the linear part
 
 _CACHE: OrderedDict[str, tuple] = OrderedDict()
 _CACHE_SIZE = 16
@@ -62,10 +63,10 @@ def _constants(robot) -> tuple:
     acceleration, whether q_0 turns it, the column of ω_z² in G)), in the row order above and
     the axis-aligned link frames; cached per robot fingerprint.
 
-    F (10 or 8, 6): [X; J X_xy] (revolute: rows scaled by cos, sin) or [X; K X] (prismatic,
-    scaled by q); G (6, 24): [I | bias coefficients of ω_a ω_b | of ω_a u_b]; B (6, 10 or 8):
-    X_iᵀ with the rotation about (shift along) z, on the rows [c f_xy; s f_xy; f_z] or
-    [f; q f_vy; q f_vx]."""
+    F (10 or 8, 6): [J X_xy; X] (revolute: the xy rows scaled by cos, sin) or [K X; X]
+    (prismatic, scaled by q); G (6, 24): [I | bias coefficients of ω_a ω_b | of ω_a u_b];
+    B (6, 10 or 8): X_iᵀ with the rotation about (shift along) z, on the rows
+    [c f_xy; s f_xy; f_z] or [f; q f_vy; q f_vx]."""
     key = robot.fingerprint
     hit = _CACHE.get(key)
     if hit is not None:
@@ -90,21 +91,21 @@ def _constants(robot) -> tuple:
         wu = (bias[:, _W[:, None], _U[None, :]] + bias[:, _U[None, :], _W[:, None]]).reshape(6, 9)
         G = np.ascontiguousarray(np.hstack([inertia, ww, wu]))
         XT = X.T
-        if joint.kind == "revolute":  # Rz(q)ᵀ: (x, y) → c (x, y) + s (y, −x)
-            F = np.vstack([X, _J @ X[0:4]])
-            B = np.hstack([XT[:, 0:4], -XT[:, 0:4] @ _J, XT[:, 4:6]])
+        if joint.kind == "revolute":  # Rz(q)ᵀ: (x, y) → c (x, y) + s (y, −x), rows 1:5
+            F = np.vstack([_J @ X[1:5], X])
+            B = np.hstack([XT[:, 1:5], -XT[:, 1:5] @ _J, XT[:, 0:1], XT[:, 5:6]])
         else:  # shifted by q along z: v_xy += q (ω_y, −ω_x); back: n_xy += q (−f_y, f_x)
             K = np.zeros((2, 6))
-            K[0, 1], K[1, 0] = 1.0, -1.0
-            F = np.vstack([X, K @ X])
-            B = np.hstack([XT, -XT[:, 0:1], XT[:, 1:2]])
+            K[0, 2], K[1, 1] = 1.0, -1.0
+            F = np.vstack([K @ X, X])
+            B = np.hstack([XT, -XT[:, 1:2], XT[:, 2:3]])
         joints.append((joint.kind == "revolute", F, G, B))
         C_parent = C
     a0 = np.zeros(6)
     a0[3:] = -(robot.base[:3, :3].T @ robot.gravity)  # gravity as an upward base acceleration
     rows = joints[0][1] @ (_P @ a0)  # joint 0's F on the base acceleration
-    turned = joints[0][0] and bool(np.any(rows[0:4]) or np.any(rows[6:10]))
-    zz = 6 + 3 * 2 + 2  # the column of ω_z ω_z in G
+    turned = joints[0][0] and bool(np.any(rows[0:4]) or np.any(rows[5:9]))
+    zz = 6  # the column of ω_z ω_z in G
     out = (tuple(joints), (rows, turned, zz))
     _CACHE[key] = out
     while len(_CACHE) > _CACHE_SIZE:
@@ -122,25 +123,26 @@ def inverse_dynamics_cols(robot, q, qd, qdd) -> np.ndarray:
     first = 0 if turned else 1  # cos q_0, sin q_0 only where gravity does not lie on axis 0
     np.cos(q[first:], out=c[first:])
     np.sin(q[first:], out=s[first:])
-    W = np.empty((6, 2, N))  # [:, 0] the velocity v, [:, 1] the acceleration a
-    v, a = W[:, 0], W[:, 1]
+    # per joint one buffer Z (p + 24, 2N): rows [the p rows scaled by sin q or q; W = (v | a)
+    # (6 rows, v in the first N columns); the 18 bias products (last N columns)], so that
+    # the next joint's input W and this joint's [a; products] are views
     tmp = np.empty((4, 2, N))
-    buf = np.empty((24, N))  # [a; ω_a ω_b; ω_a u_b]
-    products = buf[6:].reshape(2, 3, 3, N)
     forces = []
+    Z = None
     for i, (revolute, F, G, _) in enumerate(joints):
-        z = 4 if revolute else 5  # the row of S_i
+        p = 4 if revolute else 2
+        z = 0 if revolute else 5  # the row of S_i
+        Zn = np.empty((p + 24, 2 * N))
+        W = Zn[p : p + 6]
+        v, a = W[:, :N], W[:, N:]
         if i == 0:  # the base is at rest: v = S q̇, a = X a0 (turned) + S q̈, no v ×ₘ S q̇
             v[:] = 0.0
+            a[:] = base_rows[p:, None]
             if revolute and turned:
-                np.multiply.outer(base_rows[0:4], c[0], out=a[0:4])
-                a[0:4] += np.multiply.outer(base_rows[6:10], s[0])
-                a[4:6] = base_rows[4:6, None]
-            elif revolute:
-                a[:] = base_rows[0:6, None]
-            else:
-                a[:] = base_rows[0:6, None]
-                a[2:4] += np.multiply.outer(base_rows[6:8], q[0])
+                np.multiply.outer(base_rows[p + 1 : p + 5], c[0], out=a[1:5])
+                a[1:5] += np.multiply.outer(base_rows[0:4], s[0])
+            elif not revolute:
+                a[3:5] += np.multiply.outer(base_rows[0:2], q[0])
             v[z] = qd[0]
             a[z] += qdd[0]
             # v = S q̇ alone: of the bias products only ω_z² (revolute) is not zero
@@ -148,47 +150,49 @@ def inverse_dynamics_cols(robot, q, qd, qdd) -> np.ndarray:
             if revolute:
                 f += np.multiply.outer(G[:, zz], qd[0] * qd[0])
             forces.append(f)
+            Z = Zn
             continue
-        Y = (F @ W.reshape(6, 2 * N)).reshape(-1, 2, N)
-        if revolute:
-            np.multiply(Y[0:4], c[i], out=W[0:4])
-            np.multiply(Y[6:10], s[i], out=tmp)
-            W[0:4] += tmp
-            W[4:6] = Y[4:6]
+        pp = Z.shape[0] - 24
+        np.matmul(F, Z[pp : pp + 6], out=Zn[: p + 6])
+        if revolute:  # (x, y) rows of v and a alike: c · X W + s · J X W
+            xy = W[1:5].reshape(4, 2, N)
+            xy *= c[i]
+            np.multiply(Zn[0:4].reshape(4, 2, N), s[i], out=tmp)
+            xy += tmp
         else:
-            W[:] = Y[0:6]
-            W[2:4] += q[i] * Y[6:8]
+            W[3:5].reshape(2, 2, N)[:] += Zn[0:2].reshape(2, 2, N) * q[i]
         v[z] += qd[i]
         a[z] += qdd[i]
         # a += v ×ₘ S q̇: ω × ẑ and v × ẑ (revolute), ω × ẑ on the linear part (prismatic)
         if revolute:
-            a[0:4:2] += qd[i] * v[1:4:2]
-            a[1:4:2] -= qd[i] * v[0:4:2]
+            a[1:5:2] += qd[i] * v[2:5:2]
+            a[2:5:2] -= qd[i] * v[1:5:2]
         else:
-            a[2] += qd[i] * v[1]
-            a[3] -= qd[i] * v[0]
-        buf[0:6] = a
-        w = v[_W]
-        np.multiply(w[:, None], w[None], out=products[0])
-        np.multiply(w[:, None], v[_U][None], out=products[1])
-        forces.append(G @ buf)
+            a[3] += qd[i] * v[2]
+            a[4] -= qd[i] * v[1]
+        products = Zn[p + 6 :, N:].reshape(2, 3, 3, N)
+        np.multiply(v[0:3, None], v[None, 0:3], out=products[0])
+        np.multiply(v[0:3, None], v[None, 3:6], out=products[1])
+        forces.append(G @ Zn[p:, N:])  # G [a; products]
+        Z = Zn
     tau = np.empty((m, N))
     back = np.empty((10, N))
     for i in reversed(range(m)):
         revolute, _, _, B = joints[i]
         f = forces[i]
-        tau[i] = f[4] if revolute else f[5]  # Sᵀ f: the moment about / the force along z
+        tau[i] = f[0] if revolute else f[5]  # Sᵀ f: the moment about / the force along z
         if i == 0:
             break
         if revolute:
-            np.multiply(f[0:4], c[i], out=back[0:4])
-            np.multiply(f[0:4], s[i], out=back[4:8])
-            back[8:10] = f[4:6]
+            np.multiply(f[1:5], c[i], out=back[0:4])
+            np.multiply(f[1:5], s[i], out=back[4:8])
+            back[8] = f[0]
+            back[9] = f[5]
             forces[i - 1] += B @ back
         else:
             back[0:6] = f
-            np.multiply(f[3], q[i], out=back[6])
-            np.multiply(f[2], q[i], out=back[7])
+            np.multiply(f[4], q[i], out=back[6])
+            np.multiply(f[3], q[i], out=back[7])
             forces[i - 1] += B @ back[:8]
     return tau
 
