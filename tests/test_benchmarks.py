@@ -190,7 +190,8 @@ def test_bench_planner_random_part_writes_markdown_and_csv(tmp_path):
 
 def test_bench_check_compares_the_old_and_new_check_and_writes_markdown(tmp_path):
     """bench_check.py on Table IV and 1 random target, 1 run: both checks agreed (the script
-    exits non-zero otherwise) and the table has both rows and the whole-plan line."""
+    exits non-zero otherwise) and the tables have both rows and the whole plans, in memory
+    and with codegen=True, as ratios to the yardstick."""
     env = {**os.environ, "PYTHONPATH": str(BENCH.parent)}
     proc = subprocess.run([sys.executable, str(BENCH / "bench_check.py"), "--runs", "1", "--n",
                            "1", "--out", str(tmp_path)], env=env, capture_output=True, text=True,
@@ -198,7 +199,8 @@ def test_bench_check_compares_the_old_and_new_check_and_writes_markdown(tmp_path
     assert proc.returncode == 0, proc.stderr[-2000:]
     md = (tmp_path / "bench_check.md").read_text()
     assert "| Table IV | 2005 | wall |" in md and "| 1 random targets" in md
-    assert "Whole default Table IV plan" in md and "the same clearance report" in md
+    assert "Whole Table IV plans" in md and "the same clearance report" in md
+    assert "| in memory |" in md and "| `codegen=True` |" in md and "Yardstick" in md
 
 
 def test_path_judge_executes_samples_by_quintic_hermite():
