@@ -3,7 +3,6 @@ sampled far finer than the NLP's constraint points)."""
 
 from __future__ import annotations
 
-import math
 from collections import OrderedDict
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
@@ -92,40 +91,47 @@ def _cached(cache: OrderedDict, key, make):
 
 
 def _fk_constants(robot) -> tuple:
-    """Per joint (revolute?, O0, O1, O2, axis) with origin_i · motion_i(q) = O0 + sin q · O1 +
-    (1 − cos q) · O2 (Rodrigues, revolute) or O0 + q · O1 (prismatic), 4×4 each."""
-    out = []
-    for joint in robot.joints:
+    """(revolute? (dof,), O0, O1, O2 (dof, 4, 4), axes (dof, 3)) with origin_i · motion_i(q) =
+    O0 + sin q · O1 + (1 − cos q) · O2 (Rodrigues, revolute) or O0 + q · O1 (prismatic)."""
+    m = robot.dof
+    O0, O1, O2 = (np.zeros((m, 4, 4)) for _ in range(3))
+    for i, joint in enumerate(robot.joints):
         a, Ro = joint.axis, joint.origin[:3, :3]
-        O1, O2 = np.zeros((4, 4)), np.zeros((4, 4))
+        O0[i] = joint.origin
         if joint.kind == "revolute":
             K = np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
-            O1[:3, :3], O2[:3, :3] = Ro @ K, Ro @ K @ K
+            O1[i, :3, :3], O2[i, :3, :3] = Ro @ K, Ro @ K @ K
         else:
-            O1[:3, 3] = Ro @ a
-        out.append((joint.kind == "revolute", joint.origin, O1, O2, a))
-    return tuple(out)
+            O1[i, :3, 3] = Ro @ a
+    revolute = np.array([j.kind == "revolute" for j in robot.joints])
+    axes = np.array([j.axis for j in robot.joints], float)
+    for x in (revolute, O0, O1, O2, axes):
+        x.setflags(write=False)
+    return revolute, O0, O1, O2, axes
 
 
 def flange_pose_twist(robot, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Flange pose (4, 4) and twist [v; ω] (6,) at one state by numpy FK, T = base · Π_i
     (origin_i · motion_i(q_i)) · tool, and the geometric Jacobian's columns [z × (p − o); z]
     (revolute) or [z; 0] (prismatic): no CasADi graph involved."""
-    consts = _cached(_FK_CACHE, robot.fingerprint, lambda: _fk_constants(robot))
+    revolute, O0, O1, O2, axes = _cached(_FK_CACHE, robot.fingerprint,
+                                         lambda: _fk_constants(robot))  # fmt: skip
+    q = np.asarray(q, float)
+    k1 = np.where(revolute, np.sin(q), q)[:, None, None]
+    k2 = np.where(revolute, 1.0 - np.cos(q), 0.0)[:, None, None]
+    A = O0 + k1 * O1 + k2 * O2  # origin_i · motion_i(q_i), (dof, 4, 4)
+    Ts = np.empty_like(A)  # base · Π_{j ≤ i} A_j
     T = robot.base
-    axes, origins = np.empty((robot.dof, 3)), np.empty((robot.dof, 3))
-    revolute = np.empty(robot.dof, bool)
-    for i, ((rev, O0, O1, O2, a), qi) in enumerate(zip(consts, np.asarray(q, float).tolist())):
-        T = T @ (O0 + math.sin(qi) * O1 + (1.0 - math.cos(qi)) * O2 if rev else O0 + qi * O1)
-        axes[i] = T[:3, :3] @ a
-        origins[i] = T[:3, 3]
-        revolute[i] = rev
+    for i in range(robot.dof):
+        T = np.matmul(T, A[i], out=Ts[i])
+    z = (Ts[:, :3, :3] @ axes[:, :, None])[:, :, 0]  # joint axes in the base frame
+    o = Ts[:, :3, 3]
     T = T @ robot.tool
-    r = T[:3, 3] - origins
-    cross = axes[:, [1, 2, 0]] * r[:, [2, 0, 1]] - axes[:, [2, 0, 1]] * r[:, [1, 2, 0]]
-    lin = np.where(revolute[:, None], cross, axes)
+    r = T[:3, 3] - o
+    cross = z[:, [1, 2, 0]] * r[:, [2, 0, 1]] - z[:, [2, 0, 1]] * r[:, [1, 2, 0]]
+    lin = np.where(revolute[:, None], cross, z)
     qd = np.asarray(qd, float)
-    return T, np.concatenate([qd @ lin, (qd * revolute) @ axes])
+    return T, np.concatenate([qd @ lin, (qd * revolute) @ z])
 
 
 def _limit_rows(robot, order: int) -> tuple:
