@@ -380,6 +380,8 @@ def main(argv=None) -> int:
                          "plan codegen": lambda: ci.plan(robot, table4, 2.0, codegen=True),
                          }, a.runs)  # fmt: skip
     plan_t, cg_t = whole["plan"], whole["plan codegen"]
+    yard_end = yardstick.measure()  # the machine's load drifts: the yardstick before and after
+    yard_start, yard = yard, 0.5 * (yard + yard_end)
 
     def med(key, sel):
         return statistics.median(r[key] for r in sel)
@@ -389,7 +391,9 @@ def main(argv=None) -> int:
              f"{cpu_model()}, {os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f};"
              f" Python {platform.python_version()}, numpy {np.__version__}; commit {commit()};"
              f" {a.runs} interleaved runs per plan, seed {a.seed}. Baseline: the frozen cf12bfe"
-             " per-sample code in this file.", "", yardstick.line(yard), "",
+             " per-sample code in this file.", "", yardstick.line(yard)
+             + f" (the mean of {yard_start * 1e3:.1f} ms before and {yard_end * 1e3:.1f} ms"
+             " after the timings below)", "",
              "| plans | samples | clock | old check [ms] | check [ms] | old/new | check / Y |"
              " old report [ms] | report [ms] | old/new | check + report [ms] | (check +"
              " report) / Y |",

@@ -331,3 +331,18 @@ def test_sample_bad_t_type_raises() -> None:
         tr.sample("0.5")
     with pytest.raises(InputError, match="t must"):
         tr.position(float("nan"))
+
+
+def test_state_is_bit_for_bit_the_first_rows_of_sample():
+    """Trajectory.state(t) (its own one-row Horner) equals sample(t)[0, :order] exactly, at
+    random times, every knot, both ends and round-off beyond them, orders 1-5."""
+    rng = np.random.default_rng(11)
+    for n in (1, 2, 3, 4, 5):
+        for k in (1, 2, 6, 11):
+            T = float(rng.uniform(0.1, 5.0))
+            traj = Trajectory(T, rng.normal(size=(n, 3)), rng.normal(size=(k, 3)))
+            times = [*rng.uniform(0.0, T, 10), *traj.knot_times, T * (1 + 1e-13), -1e-13]
+            for t in times:
+                assert np.array_equal(traj.state(t), traj.sample(t)[0, :n]), (n, k, t)
+    with pytest.raises(InputError):
+        traj.state([0.1, 0.2])

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import bisect
 import dataclasses
 import math
 import numbers
@@ -173,6 +174,25 @@ class Trajectory(Derivatives):
             for p in range(n - d, 0, -1):
                 acc = coef[:, d + p - 1, :] + acc * (s / p)
             out[:, d, :] = acc
+        return out
+
+    def state(self, t: float) -> np.ndarray:
+        """The chain state at one time ``t`` [s]: (order, dof) rows q, q̇, …, q^(n-1) (eq. 9);
+        the start state of a plan that goes on from ``t``. Bit for bit ``sample(t)[0, :order]``
+        (the same Horner steps on one row)."""
+        if np.ndim(t) != 0:
+            raise InputError(f"t: expected one time [s], got shape {np.shape(t)}")
+        ts = float(self._times(t)[0])
+        n, k = self.order, self.intervals
+        i = min(max(bisect.bisect_right(self._knot_times.tolist(), ts) - 1, 0), k - 1)
+        s = ts - float(self._knot_times[i])
+        x, u = self._knots[i], self.controls[i]
+        out = np.empty((n, self.dof))
+        for d in range(n - 1, -1, -1):
+            acc = u
+            for p in range(n - d, 0, -1):
+                acc = x[d + p - 1] + acc * (s / p)
+            out[d] = acc
         return out
 
     def torques(self, t: Any) -> np.ndarray:
