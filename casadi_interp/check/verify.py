@@ -80,13 +80,21 @@ _CACHE_SIZE = 16
 
 
 def _cached(cache: OrderedDict, key, make):
+    """cache[key], made on a miss; least recently used evicted beyond _CACHE_SIZE (a race
+    between threads can only make an entry twice, never fail)."""
     hit = cache.get(key)
     if hit is None:
         hit = cache[key] = make()
         while len(cache) > _CACHE_SIZE:
-            cache.popitem(last=False)
+            try:
+                cache.popitem(last=False)
+            except KeyError:  # emptied by another thread meanwhile
+                break
     else:
-        cache.move_to_end(key)
+        try:
+            cache.move_to_end(key)
+        except KeyError:  # evicted by another thread meanwhile
+            pass
     return hit
 
 
