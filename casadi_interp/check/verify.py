@@ -166,14 +166,14 @@ def _limit_rows(robot, order: int) -> tuple:
     return [(name, d) for name, d, _, _ in keep], lo, hi, slack, mid, half
 
 
-def limit_violations(robot, t: np.ndarray, D: np.ndarray, tau: np.ndarray
+def limit_violations(robot, t: np.ndarray, D: np.ndarray, tau: np.ndarray | None
                      ) -> tuple[list[Violation], dict[str, float]]:  # fmt: skip
     """(violations, max_ratio) of the samples D (order+1, dof, N) at times t and torques tau
-    (dof, N): per joint and quantity the worst excess beyond the limit plus its slack
-    (LIMIT_RTOL relative, LIMIT_ATOL absolute), and per quantity the largest |value| / limit
-    (position: |q − mid| / half-range). Only a row's extremes decide (one max and one min
-    over all samples of every derivative and of the torques), so only a row that breaks a
-    limit is searched for its worst sample."""
+    (dof, N; None when no τ_max is finite): per joint and quantity the worst excess beyond the
+    limit plus its slack (LIMIT_RTOL relative, LIMIT_ATOL absolute), and per quantity the
+    largest |value| / limit (position: |q − mid| / half-range). Only a row's extremes decide
+    (one max and one min over all samples of every derivative and of the torques), so only a
+    row that breaks a limit is searched for its worst sample."""
     order = D.shape[0] - 1
     names, lo, hi, (slack_lo, slack_hi), mid, half = _cached(
         _LIMIT_CACHE, (robot.fingerprint, order), lambda: _limit_rows(robot, order))
@@ -225,7 +225,9 @@ def check(traj, robot, target, points_per_interval: int = 50, rate: float = 1000
     t, D = traj.dense_samples(points_per_interval, rate)  # (order+1, dof, N)
     n = traj.order
     qdd = D[2] if n >= 2 else np.zeros_like(D[0])
-    tau = rnea.inverse_dynamics_cols(robot, D[0], D[1], qdd)
+    names = _cached(_LIMIT_CACHE, (robot.fingerprint, n), lambda: _limit_rows(robot, n))[0]
+    torque = any(d == -1 for _, d in names)  # no finite τ_max: no torques to compute
+    tau = rnea.inverse_dynamics_cols(robot, D[0], D[1], qdd) if torque else None
     out: list = []
     hits, ratios = limit_violations(robot, t, D, tau)
     out.extend(hits)
