@@ -371,17 +371,22 @@ def main(argv=None) -> int:
         if rep_new.keys() != rep_old.keys() or any(
                 abs(rep_new[k] - rep_old[k]) > 1e-12 for k in rep_new):  # fmt: skip
             raise SystemExit(f"{name}: the clearance report differs: {rep_new} != {rep_old}")
-        m = interleaved(timed_calls(robot, traj, tg, new), a.runs)
+        calls = timed_calls(robot, traj, tg, new)
+        if not rows:  # Table IV: the yardstick interleaved with its calls, under the same load
+            calls["yardstick"] = lambda: yardstick.solve_once()
+        m = interleaved(calls, a.runs)
         rows.append({"plan": name, "samples": new.n_samples, "success": res.success, **m})
     ci.plan(robot, table4, 2.0, codegen=True)  # compiled once (disk cache) before timing
     whole = interleaved({"plan": lambda: ci.plan(robot, table4, 2.0),
                          "plan, clearance read": lambda: dict(ci.plan(robot, table4, 2.0)
                                                               .clearance),
                          "plan codegen": lambda: ci.plan(robot, table4, 2.0, codegen=True),
-                         }, a.runs)  # fmt: skip
+                         "yardstick": lambda: yardstick.solve_once()}, a.runs)  # fmt: skip
     plan_t, cg_t = whole["plan"], whole["plan codegen"]
-    yard_end = yardstick.measure()  # the machine's load drifts: the yardstick before and after
-    yard_start, yard = yard, 0.5 * (yard + yard_end)
+    # the machine's load drifts within a run: Y is the median of the solves interleaved with
+    # the Table IV check and with the whole plans (the runs' medians, averaged)
+    yard_start, yard_t4, yard_plans = yard, rows[0]["yardstick"], whole["yardstick"]
+    yard = 0.5 * (yard_t4 + yard_plans)
 
     def med(key, sel):
         return statistics.median(r[key] for r in sel)
@@ -392,8 +397,9 @@ def main(argv=None) -> int:
              f" Python {platform.python_version()}, numpy {np.__version__}; commit {commit()};"
              f" {a.runs} interleaved runs per plan, seed {a.seed}. Baseline: the frozen cf12bfe"
              " per-sample code in this file.", "", yardstick.line(yard)
-             + f" (the mean of {yard_start * 1e3:.1f} ms before and {yard_end * 1e3:.1f} ms"
-             " after the timings below)", "",
+             + f" Y is the mean of the medians of the solves interleaved with the Table IV check"
+             f" ({yard_t4 * 1e3:.1f} ms) and with the whole plans ({yard_plans * 1e3:.1f} ms);"
+             f" alone before them: {yard_start * 1e3:.1f} ms.", "",
              "| plans | samples | clock | old check [ms] | check [ms] | old/new | check / Y |"
              " old report [ms] | report [ms] | old/new | check + report [ms] | (check +"
              " report) / Y |",
