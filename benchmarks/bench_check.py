@@ -383,10 +383,10 @@ def main(argv=None) -> int:
                          "plan codegen": lambda: ci.plan(robot, table4, 2.0, codegen=True),
                          "yardstick": lambda: yardstick.solve_once()}, a.runs)  # fmt: skip
     plan_t, cg_t = whole["plan"], whole["plan codegen"]
-    # the machine's load drifts within a run: Y is the median of the solves interleaved with
-    # the Table IV check and with the whole plans (the runs' medians, averaged)
-    yard_start, yard_t4, yard_plans = yard, rows[0]["yardstick"], whole["yardstick"]
-    yard = 0.5 * (yard_t4 + yard_plans)
+    # the machine's load drifts within a run: each figure against the yardstick timed
+    # interleaved with it (the Table IV check's own; the random plans' and the whole plans':
+    # the one interleaved with the whole plans, timed right after the random plans)
+    yard_start, yard_t4, yard = yard, rows[0]["yardstick"], whole["yardstick"]
 
     def med(key, sel):
         return statistics.median(r[key] for r in sel)
@@ -397,23 +397,24 @@ def main(argv=None) -> int:
              f" Python {platform.python_version()}, numpy {np.__version__}; commit {commit()};"
              f" {a.runs} interleaved runs per plan, seed {a.seed}. Baseline: the frozen cf12bfe"
              " per-sample code in this file.", "", yardstick.line(yard)
-             + f" Y is the mean of the medians of the solves interleaved with the Table IV check"
-             f" ({yard_t4 * 1e3:.1f} ms) and with the whole plans ({yard_plans * 1e3:.1f} ms);"
-             f" alone before them: {yard_start * 1e3:.1f} ms.", "",
+             + f" That is the median of the solves interleaved with the whole plans; the Table"
+             f" IV rows are against the solves interleaved with their own calls"
+             f" ({yard_t4 * 1e3:.1f} ms); alone before everything: {yard_start * 1e3:.1f} ms.",
+             "",
              "| plans | samples | clock | old check [ms] | check [ms] | old/new | check / Y |"
              " old report [ms] | report [ms] | old/new | check + report [ms] | (check +"
              " report) / Y |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
-    for label, sel in groups:
+    for (label, sel), y in zip(groups, (yard_t4, yard)):
         if not sel:
             continue
         for clock, suffix in (("wall", ""), ("CPU", " cpu")):
             oc, nc, orp, nr = (med(k + suffix, sel) * 1e3
                                for k in ("old check", "check", "old report", "report"))
             lines.append(f"| {label} | {int(med('samples', sel))} | {clock} | {oc:.3f} |"
-                         f" {nc:.3f} | {oc / nc:.2f} | {nc / 1e3 / yard:.4f} | {orp:.3f} |"
+                         f" {nc:.3f} | {oc / nc:.2f} | {nc / 1e3 / y:.4f} | {orp:.3f} |"
                          f" {nr:.3f} | {orp / nr:.2f} | {nc + nr:.3f} |"
-                         f" {(nc + nr) / 1e3 / yard:.4f} |")  # fmt: skip
+                         f" {(nc + nr) / 1e3 / y:.4f} |")  # fmt: skip
     t4 = rows[0]
     pc = whole["plan cpu"]
     target = yardstick.REFERENCE_S
