@@ -70,7 +70,10 @@ def _constants(robot) -> tuple:
     key = robot.fingerprint
     hit = _CACHE.get(key)
     if hit is not None:
-        _CACHE.move_to_end(key)
+        try:
+            _CACHE.move_to_end(key)
+        except KeyError:  # evicted by another thread meanwhile
+            pass
         return hit
     joints = []
     C_parent = np.eye(3)
@@ -109,7 +112,10 @@ def _constants(robot) -> tuple:
     out = (tuple(joints), (rows, turned, zz))
     _CACHE[key] = out
     while len(_CACHE) > _CACHE_SIZE:
-        _CACHE.popitem(last=False)
+        try:
+            _CACHE.popitem(last=False)
+        except KeyError:  # emptied by another thread meanwhile
+            break
     return out
 
 
