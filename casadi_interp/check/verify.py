@@ -3,7 +3,7 @@ sampled far finer than the NLP's constraint points)."""
 
 from __future__ import annotations
 
-import math
+from collections import OrderedDict
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
@@ -74,71 +74,126 @@ class Check:
         return self.target_reached and not self.violations
 
 
+_FK_CACHE: OrderedDict[str, tuple] = OrderedDict()
+_LIMIT_CACHE: OrderedDict[tuple[str, int], tuple] = OrderedDict()
+_CACHE_SIZE = 16
+
+
+def _cached(cache: OrderedDict, key, make):
+    """cache[key], made on a miss; least recently used evicted beyond _CACHE_SIZE (a race
+    between threads can only make an entry twice, never fail)."""
+    hit = cache.get(key)
+    if hit is None:
+        hit = cache[key] = make()
+        while len(cache) > _CACHE_SIZE:
+            try:
+                cache.popitem(last=False)
+            except KeyError:  # emptied by another thread meanwhile
+                break
+    else:
+        try:
+            cache.move_to_end(key)
+        except KeyError:  # evicted by another thread meanwhile
+            pass
+    return hit
+
+
+def _fk_constants(robot) -> tuple:
+    """(revolute? (dof,), O0, O1, O2 (dof, 4, 4), axes (dof, 3)) with origin_i · motion_i(q) =
+    O0 + sin q · O1 + (1 − cos q) · O2 (Rodrigues, revolute) or O0 + q · O1 (prismatic)."""
+    m = robot.dof
+    O0, O1, O2 = (np.zeros((m, 4, 4)) for _ in range(3))
+    for i, joint in enumerate(robot.joints):
+        a, Ro = joint.axis, joint.origin[:3, :3]
+        O0[i] = joint.origin
+        if joint.kind == "revolute":
+            K = np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
+            O1[i, :3, :3], O2[i, :3, :3] = Ro @ K, Ro @ K @ K
+        else:
+            O1[i, :3, 3] = Ro @ a
+    revolute = np.array([j.kind == "revolute" for j in robot.joints])
+    axes = np.array([j.axis for j in robot.joints], float)
+    for x in (revolute, O0, O1, O2, axes):
+        x.setflags(write=False)
+    return revolute, O0, O1, O2, axes
+
+
 def flange_pose_twist(robot, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Flange pose (4, 4) and twist [v; ω] (6,) at one state by numpy FK, T = base · Π_i
     (origin_i · motion_i(q_i)) · tool, and the geometric Jacobian's columns [z × (p − o); z]
     (revolute) or [z; 0] (prismatic): no CasADi graph involved."""
-    T = robot.base.copy()
-    axes, origins = np.empty((robot.dof, 3)), np.empty((robot.dof, 3))
-    for i, (joint, qi) in enumerate(zip(robot.joints, np.asarray(q, float).tolist())):
-        T = T @ joint.origin
-        a = joint.axis
-        if joint.kind == "revolute":  # Rodrigues
-            K = np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
-            T[:3, :3] = T[:3, :3] @ (np.eye(3) + math.sin(qi) * K + (1 - math.cos(qi)) * (K @ K))
-        else:
-            T[:3, 3] += qi * (T[:3, :3] @ a)
-        axes[i] = T[:3, :3] @ a
-        origins[i] = T[:3, 3]
+    revolute, O0, O1, O2, axes = _cached(_FK_CACHE, robot.fingerprint,
+                                         lambda: _fk_constants(robot))  # fmt: skip
+    q = np.asarray(q, float)
+    k1 = np.where(revolute, np.sin(q), q)[:, None, None]
+    k2 = np.where(revolute, 1.0 - np.cos(q), 0.0)[:, None, None]
+    A = O0 + k1 * O1 + k2 * O2  # origin_i · motion_i(q_i), (dof, 4, 4)
+    Ts = np.empty_like(A)  # base · Π_{j ≤ i} A_j
+    T = robot.base
+    for i in range(robot.dof):
+        T = np.matmul(T, A[i], out=Ts[i])
+    z = (Ts[:, :3, :3] @ axes[:, :, None])[:, :, 0]  # joint axes in the base frame
+    o = Ts[:, :3, 3]
     T = T @ robot.tool
-    revolute = np.array([j.kind == "revolute" for j in robot.joints])
-    lin = np.where(revolute[:, None], np.cross(axes, T[:3, 3] - origins), axes)
+    r = T[:3, 3] - o
+    cross = z[:, [1, 2, 0]] * r[:, [2, 0, 1]] - z[:, [2, 0, 1]] * r[:, [1, 2, 0]]
+    lin = np.where(revolute[:, None], cross, z)
     qd = np.asarray(qd, float)
-    return T, np.concatenate([qd @ lin, (qd * revolute) @ axes])
+    return T, np.concatenate([qd @ lin, (qd * revolute) @ z])
 
 
-def _limit_rows(robot, order: int) -> tuple[list[tuple[str, int]], np.ndarray, np.ndarray]:
+def _limit_rows(robot, order: int) -> tuple:
     """The checked quantities (name, derivative row; -1: the torque) of a chain of ``order``
-    and their limits (lo, hi) as (quantities, dof) arrays; quantities whose limits are all
-    infinite are left out."""
+    and, as (quantities, dof) arrays, their limits (lo, hi), the limits with the slack
+    (LIMIT_RTOL relative, LIMIT_ATOL absolute), and the centre and half-width the ratios are
+    taken against (position: the range's; else 0 and the limit); quantities whose limits are
+    all infinite are left out. Cached per robot and order."""
     lim = robot.limits
     table = [("position", 0, lim.q_min, lim.q_max), ("velocity", 1, -lim.v_max, lim.v_max),
              ("acceleration", 2, -lim.a_max, lim.a_max), ("jerk", 3, -lim.j_max, lim.j_max),
              ("torque", -1, -lim.tau_max, lim.tau_max)]  # fmt: skip
     keep = [row for row in table
             if row[1] <= order and (np.isfinite(row[2]).any() or np.isfinite(row[3]).any())]
-    lo = np.array([row[2] for row in keep]).reshape(-1, robot.dof)
-    hi = np.array([row[3] for row in keep]).reshape(-1, robot.dof)
-    return [(name, d) for name, d, _, _ in keep], lo, hi
-
-
-def limit_violations(robot, t: np.ndarray, D: np.ndarray, tau: np.ndarray
-                     ) -> tuple[list[Violation], dict[str, float]]:  # fmt: skip
-    """(violations, max_ratio) of the samples D (order+1, dof, N) at times t and torques tau
-    (dof, N): per joint and quantity the worst excess beyond the limit plus its slack
-    (LIMIT_RTOL relative, LIMIT_ATOL absolute), and per quantity the largest |value| / limit
-    (position: |q − mid| / half-range). Only a row's extremes decide, so only a row that
-    breaks a limit is searched for its worst sample."""
-    names, lo, hi = _limit_rows(robot, D.shape[0] - 1)
-    if not names:
-        return [], {}
-    V = [D[d] if d >= 0 else tau for _, d in names]
-    vmax = np.array([v.max(axis=1) for v in V])  # (quantities, dof)
-    vmin = np.array([v.min(axis=1) for v in V])
-    position = np.array([name == "position" for name, _ in names])[:, None]
+    lo = np.array([row[2] for row in keep], float).reshape(-1, robot.dof)
+    hi = np.array([row[3] for row in keep], float).reshape(-1, robot.dof)
+    position = np.array([row[0] == "position" for row in keep], bool)[:, None]
     with np.errstate(invalid="ignore"):  # inf − inf where a position range is unbounded
         mid = np.where(position, 0.5 * (lo + hi), 0.0)
         half = np.where(position, 0.5 * (hi - lo), hi)
+    slack = (lo - LIMIT_RTOL * np.abs(lo) - LIMIT_ATOL, hi + LIMIT_RTOL * np.abs(hi) + LIMIT_ATOL)
+    for x in (lo, hi, mid, half, *slack):
+        x.setflags(write=False)
+    return [(name, d) for name, d, _, _ in keep], lo, hi, slack, mid, half
+
+
+def limit_violations(robot, t: np.ndarray, D: np.ndarray, tau: np.ndarray | None
+                     ) -> tuple[list[Violation], dict[str, float]]:  # fmt: skip
+    """(violations, max_ratio) of the samples D (order+1, dof, N) at times t and torques tau
+    (dof, N; None when no τ_max is finite): per joint and quantity the worst excess beyond the
+    limit plus its slack (LIMIT_RTOL relative, LIMIT_ATOL absolute), and per quantity the
+    largest |value| / limit (position: |q − mid| / half-range). Only a row's extremes decide
+    (one max and one min over all samples of every derivative and of the torques), so only a
+    row that breaks a limit is searched for its worst sample."""
+    order = D.shape[0] - 1
+    names, lo, hi, (slack_lo, slack_hi), mid, half = _cached(
+        _LIMIT_CACHE, (robot.fingerprint, order), lambda: _limit_rows(robot, order))
+    if not names:
+        return [], {}
+    rows = [d for _, d in names]
+    dmax, dmin = D.max(axis=2), D.min(axis=2)  # (order+1, dof)
+    has_tau = rows[-1] == -1
+    if has_tau:
+        tmax, tmin = tau.max(axis=1), tau.min(axis=1)
+    vmax = np.array([dmax[d] if d >= 0 else tmax for d in rows])  # (quantities, dof)
+    vmin = np.array([dmin[d] if d >= 0 else tmin for d in rows])
     finite = np.isfinite(half)
     with np.errstate(invalid="ignore", divide="ignore"):
         worst = np.where(finite, np.maximum(vmax - mid, mid - vmin), 0.0)
         r = np.where(finite, worst / np.where(half > 0, half, 1.0), 0.0)
-    ratios = {name: float(r[i].max()) for i, (name, _) in enumerate(names)}
-    slack_lo = lo - LIMIT_RTOL * np.abs(lo) - LIMIT_ATOL
-    slack_hi = hi + LIMIT_RTOL * np.abs(hi) + LIMIT_ATOL
+    ratios = dict(zip((name for name, _ in names), r.max(axis=1).tolist()))
     out = []
     for qi, j in zip(*np.nonzero((vmax > slack_hi) | (vmin < slack_lo))):
-        vals = V[qi][j]
+        vals = D[rows[qi], j] if rows[qi] >= 0 else tau[j]
         over = np.maximum(vals - slack_hi[qi, j], slack_lo[qi, j] - vals)
         i = int(np.argmax(over))
         v = float(vals[i])
@@ -170,7 +225,9 @@ def check(traj, robot, target, points_per_interval: int = 50, rate: float = 1000
     t, D = traj.dense_samples(points_per_interval, rate)  # (order+1, dof, N)
     n = traj.order
     qdd = D[2] if n >= 2 else np.zeros_like(D[0])
-    tau = rnea.inverse_dynamics_cols(robot, D[0], D[1], qdd)
+    names = _cached(_LIMIT_CACHE, (robot.fingerprint, n), lambda: _limit_rows(robot, n))[0]
+    torque = any(d == -1 for _, d in names)  # no finite τ_max: no torques to compute
+    tau = rnea.inverse_dynamics_cols(robot, D[0], D[1], qdd) if torque else None
     out: list = []
     hits, ratios = limit_violations(robot, t, D, tau)
     out.extend(hits)
