@@ -183,6 +183,7 @@ def limit_violations(robot, t: np.ndarray, D: np.ndarray, tau: np.ndarray | None
     dmax, dmin = D.max(axis=2), D.min(axis=2)  # (order+1, dof)
     has_tau = rows[-1] == -1
     if has_tau:
+        assert tau is not None  # a torque row exists only where τ_max is finite
         tmax, tmin = tau.max(axis=1), tau.min(axis=1)
     vmax = np.array([dmax[d] if d >= 0 else tmax for d in rows])  # (quantities, dof)
     vmin = np.array([dmin[d] if d >= 0 else tmin for d in rows])
@@ -193,7 +194,7 @@ def limit_violations(robot, t: np.ndarray, D: np.ndarray, tau: np.ndarray | None
     ratios = dict(zip((name for name, _ in names), r.max(axis=1).tolist()))
     out = []
     for qi, j in zip(*np.nonzero((vmax > slack_hi) | (vmin < slack_lo))):
-        vals = D[rows[qi], j] if rows[qi] >= 0 else tau[j]
+        vals = D[rows[qi], j] if rows[qi] >= 0 or tau is None else tau[j]
         over = np.maximum(vals - slack_hi[qi, j], slack_lo[qi, j] - vals)
         i = int(np.argmax(over))
         v = float(vals[i])

@@ -170,6 +170,7 @@ def inverse_dynamics_cols(robot, q, qd, qdd) -> np.ndarray:
             forces.append(f)
             Z = Zn
             continue
+        assert Z is not None  # set by joint 0's branch
         pp = Z.shape[0] - 24
         np.matmul(F, Z[pp : pp + 6], out=Zn[: p + 6])
         if revolute:  # (x, y) rows of v and a alike: c · X W + s · J X W
