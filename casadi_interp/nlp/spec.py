@@ -8,6 +8,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import InputError
+from ..task.task import TaskSpec
 
 FORMULATIONS = ("reach", "paper")
 SMOOTHNESS = ("jerk", "jounce", "acceleration", "torque")
@@ -52,3 +53,14 @@ class ProblemSpec:
             raise InputError(f"smoothness: {self.smoothness!r} is not known; valid: {SMOOTHNESS}")
         if not (0.0 <= self.margin < 0.5):
             raise InputError(f"margin: {self.margin} must be in [0, 0.5)")
+
+
+def stage1_spec(spec: ProblemSpec) -> ProblemSpec:
+    """Stage 1 of the IK-free seed for ``spec``: the task's "paper" problem (eq. 12 for the
+    paper's goal) at the knots, margin 0 — every goal's residual, no smooth end, no workspace
+    or path rows. The Python planner and the C planner both build it from here."""
+    task = spec.task
+    if task is not None:
+        task = TaskSpec(task.goals)
+        task = None if task.classic else task
+    return ProblemSpec(spec.order, spec.intervals, "paper", 0, spec.smoothness, task=task)

@@ -9,12 +9,11 @@ from typing import Any
 import numpy as np
 
 from ..motion.trajectory import Trajectory
-from ..nlp.spec import ProblemSpec
+from ..nlp.spec import ProblemSpec, stage1_spec
 from ..results.result import AttemptRecord
 from ..robot.ik import ik_solutions, nearest_turn
 from ..solvers import SolveReport
 from ..task.target import Target
-from ..task.task import TaskSpec
 from . import seed
 from .attempt import SQP, Built, Candidate, Case, loss_of, rng, with_report
 
@@ -63,11 +62,7 @@ class Seeders:
 
     def _stage1(self, case: Case, solver: str = SQP):
         s = case.spec
-        task = s.task
-        if task is not None:  # the goals' residuals, limits at the knots; no workspace rows
-            task = TaskSpec(task.goals)
-            task = None if task.classic else task
-        pspec = ProblemSpec(s.order, s.intervals, "paper", 0, s.smoothness, task=task)
+        pspec = stage1_spec(s)  # the goals' residuals, limits at the knots; no workspace rows
         target, duration, start = case.target, case.T, case.X0
         # the dense SQP: Gauss–Newton on the residual with an ℓ1-merit line search (31/31
         # random and Table IV targets reached loss < 1e-12, where CasADi's sqpmethod stalled

@@ -15,15 +15,17 @@ import os
 import tempfile
 from importlib import resources
 from pathlib import Path
-from types import SimpleNamespace
 from typing import cast
 
 import casadi as ca
 import numpy as np
 
 from ..errors import CodegenError
-from ..nlp.rules import quadrature
-from ..nlp.spec import ProblemSpec
+from ..nlp import rules
+from ..nlp.problem import Problem
+from ..nlp.spec import ProblemSpec, stage1_spec
+from ..task.goal import goal_params
+from ..task.target import Target
 from .sqp import SqpBackend
 
 
@@ -52,46 +54,59 @@ def _renamed(fn: ca.Function, name: str) -> ca.Function:
     ins = [ca.MX.sym(f"i{i}", fn.sparsity_in(i)) for i in range(fn.n_in())]
     return ca.Function(name, ins, fn.call(ins))
 
-def _goal_numbers(tg, m: int):
-    """The goal numbers of a full target (18: p, R row-major, v, ω) as :meth:`Problem.unpack`
-    lays them out."""
-    return ca.vertcat(tg, ca.DM([0, 0, 1, 0, 1, 0, -1, 0, 0]), ca.DM.zeros(2 + 2 * m))
-
-def _end_at_last_point(fn: ca.Function, P: int, m: int, name: str) -> ca.Function:
-    """The SQP's function (points, goal states, goal numbers) as the C planner calls it:
-    (Q, Q̇, Q̈ at the P points, target (18)); the goal state is the last point's (t = T)."""
-    Q, QD, QDD = (ca.MX.sym(n, m, P) for n in ("Q", "QD", "QDD"))
-    tg = ca.MX.sym("tgt", 18)
-    return ca.Function(name, [Q, QD, QDD, tg],
-                       fn.call([Q, QD, QDD, Q[:, P - 1], QD[:, P - 1],
-                                _goal_numbers(tg, m)]))  # fmt: skip
-
 def backends(robot, spec: ProblemSpec) -> tuple[SqpBackend, SqpBackend]:
-    """The Python SQP back-ends of stage 1 (eq. 12 at the knots) and of the reach NLP: the C
-    planner is generated from their graphs and their options (``SqpBackend.opts``)."""
-    s1 = ProblemSpec(spec.order, spec.intervals, "paper", 0, spec.smoothness)
-    return tuple(SqpBackend(SimpleNamespace(spec=s, robot=robot, unpack=None))
-                 for s in (s1, spec))  # type: ignore[return-value]
+    """The Python SQP back-ends of stage 1 (the task's "paper" problem at the knots,
+    :func:`~casadi_interp.nlp.spec.stage1_spec`) and of the reach NLP, over their real
+    problems: the C planner is generated from their graphs and options (``SqpBackend.opts``)."""
+    return tuple(SqpBackend(Problem(robot, s))
+                 for s in (stage1_spec(spec), spec))  # type: ignore[return-value]
 
 def plan_functions(robot, spec: ProblemSpec, bes=None) -> list[ca.Function]:
-    """The C planner's CasADi functions: the SQP's stage-1 and reach functions (values and
-    Jacobians), the reach goal rows' curvature, RNEA and FK+twist for the dense check."""
+    """The C planner's CasADi functions: the SQP back-ends' own stage-1 and reach functions
+    (``SqpBackend.fn_mx`` / ``fn_val_mx``: (Q, Q̇, Q̈ at the points, goal states QG, Q̇G, the
+    goal/obstacle/path numbers GP)), the reach goal rows' curvature (``goal_hess``), RNEA and
+    FK+twist for the dense check."""
     bes = bes or backends(robot, spec)
     fns = []
-    m = robot.dof
     for tag, be in zip(("s1", "s2"), bes):
-        fns += [_end_at_last_point(be.fn_mx, be.P, m, f"ci_plan_{tag}_nl"),
-                _end_at_last_point(be.fn_val_mx, be.P, m, f"ci_plan_{tag}_val")]  # fmt: skip
-    qg, qdg = ca.SX.sym("qg", m), ca.SX.sym("qdg", m)
-    tg, lam = ca.SX.sym("tgt", 18), ca.SX.sym("lam", bes[1].ne)
-    fns.append(ca.Function("ci_plan_s2_gh", [qg, qdg, tg, lam],
-                           [bes[1].goal_hess(qg, qdg, _goal_numbers(tg, m), lam)]))  # fmt: skip
+        fns += [_renamed(be.fn_mx, f"ci_plan_{tag}_nl"),
+                _renamed(be.fn_val_mx, f"ci_plan_{tag}_val")]  # fmt: skip
+    fns.append(_renamed(bes[1].goal_hess, "ci_plan_s2_gh"))
+    m = robot.dof
     q, qd, qdd = (ca.SX.sym(n, m) for n in ("q", "qd", "qdd"))
     fns.append(ca.Function("ci_plan_rnea", [q, qd, qdd],
                            [robot.symbolic["inverse_dynamics"](q, qd, qdd)]))  # fmt: skip
     T, tw = robot.symbolic["fk_twist"](q, qd)
     fns.append(ca.Function("ci_plan_fkt", [q, qd], [T, tw]))
     return fns
+
+def classic(spec: ProblemSpec) -> bool:
+    """The paper's full-pose task (``ci_plan`` with a ``ci_target`` exists)."""
+    return spec.task is None or spec.task.classic
+
+def describe_task(spec: ProblemSpec) -> str:
+    """One line on what the C planner's task is (its header says it)."""
+    t = spec.task
+    if classic(spec):
+        return "the classic full pose and twist at T"
+    parts = [f"goal {t.goals[0].kind}"]
+    if len(t.goals) > 1:
+        parts.append(f"{len(t.goals) - 1} via-point(s) ("
+                     + ", ".join(g.kind for g in t.goals[1:]) + ")")  # fmt: skip
+    if t.end != "free":
+        parts.append(f"end {t.end}")
+    if t.collision is not None:
+        parts.append("workspace distance rows")
+    if t.paths is not None:
+        parts.append("path rows (" + ", ".join(t.paths.labels()) + ")")
+    return ", ".join(parts)
+
+def layout(robot, spec: ProblemSpec) -> dict[str, int]:
+    """Where ci_plan_p's p holds what (Problem.parameters/Problem.unpack's layout)."""
+    pr = Problem(robot, spec)
+    nm = spec.order * robot.dof
+    return {"NP": pr.n_p, "P_GOAL": nm, "NP_GOAL": pr.n_goal, "P_VIA": nm + pr.n_goal,
+            "P_T": pr.n_p - 1, "GOALS": len(pr.goals)}  # fmt: skip
 
 _SHARED = ("tol_feas", "tol_step", "screen", "elastic_penalty", "max_backtracks")
 
@@ -117,7 +132,7 @@ def _options(bes) -> list[str]:
 def _data(robot, spec: ProblemSpec, fns, bes) -> str:
     lim, m, n, k = robot.limits, robot.dof, spec.order, spec.intervals
     tmax = lim.tau_max
-    x, w = quadrature(n + 1)
+    x, w = rules.quadrature(n + 1)
     perturb = [SCALE * np.random.default_rng(1000 + t).standard_normal(k * m)
                for t in range(TRIALS)]  # the planner's _rng(trial) guesses  # fmt: skip
     sizes = {nm: max(getattr(f, f"sz_{nm}")() for f in fns) for nm in ("arg", "res", "iw", "w")}
@@ -139,8 +154,34 @@ def _data(robot, spec: ProblemSpec, fns, bes) -> str:
         _arr("PERTURB", perturb, "[NTRIALS][K * M]"),
         "static const int REVOLUTE[M] = {"
         + ", ".join(str(int(j.kind == "revolute")) for j in robot.joints) + "};",
+        *_task_data(robot, spec, bes),
     ]  # fmt: skip
     return "\n".join(lines)
+
+def _ints(name: str, values) -> str:
+    vals = [int(v) for v in values] or [0]  # C99 has no empty arrays
+    return f"static const int {name}[{len(vals)}] = {{{', '.join(map(str, vals))}}};"
+
+def _task_data(robot, spec: ProblemSpec, bes) -> list[str]:
+    """The task's sizes and bounds, read from the back-ends: the goal rows' bounds
+    (``end_lo``/``end_hi``), the distance rows' (``rules.distance_bound``), the smooth end's
+    orders (``rules.smooth_end_orders``), stage 1's Euler-angle rows (``Problem.angle_rows``)
+    and, for the classic task, the fixed part of a full target's goal numbers."""
+    b1, b2 = bes
+    coll = b2.collision
+    angles = np.zeros(b1.ne, int)
+    angles[b1.problem.angle_rows] = 1
+    orders = list(rules.smooth_end_orders(spec)) if b2.end == "smooth" else []
+    gp = goal_params(Target(np.zeros(3), np.eye(3), np.zeros(3), np.zeros(3)), robot.dof)
+    cl = classic(spec)
+    return [f"#define G {len(b2.goals)}", f"#define NGP2 {b2.problem.n_goal}",
+            f"#define NE1 {b1.ne}", f"#define NE2 {b2.ne}", f"#define ND {b2.n_dist}",
+            f"#define NPR {b2.n_path}", f"#define NSE {len(orders)}",
+            f"#define CLASSIC {int(cl)}",
+            f"#define DIST_LO {_c(rules.distance_bound(coll.clearance)) if coll else '0.0'}",
+            _ints("SMOOTH_ORDERS", orders), _ints("S1_ANGLE", angles),
+            _arr("END_LO", b2.end_lo, "[NE2]"), _arr("END_HI", b2.end_hi, "[NE2]"),
+            _arr("CLASSIC_GP", gp if cl else np.zeros(b2.problem.n_goal), "[NGP2]")]  # fmt: skip
 
 def planner_sources(robot, spec: ProblemSpec) -> dict[str, str]:
     """File name -> text of the C planner for ``robot`` and the reach/jerk ``spec``."""
@@ -148,7 +189,9 @@ def planner_sources(robot, spec: ProblemSpec) -> dict[str, str]:
     fns = plan_functions(robot, spec, bes)
     what = f"robot {robot.name!r}, order {spec.order}, {spec.intervals} intervals"
     subs = {"@WHAT@": what, "@DOF@": str(robot.dof), "@ORDER@": str(spec.order),
-            "@K@": str(spec.intervals), "@CP@": str(spec.constraint_points)}  # fmt: skip
+            "@K@": str(spec.intervals), "@CP@": str(spec.constraint_points),
+            "@TASK@": describe_task(spec), "@CLASSIC@": str(int(classic(spec))),
+            **{f"@{k}@": str(v) for k, v in layout(robot, spec).items()}}  # fmt: skip
     header = template("casadi_interp_plan.h")
     for key, val in subs.items():
         header = header.replace(key, val)
@@ -180,7 +223,8 @@ INFO_FIELDS = (("iterations", "i"), ("stage1_iterations", "i"), ("stage1_trials"
                ("position_error", "d"), ("rotation_error", "d"), ("twist_error", "d"),
                ("max_ratio_position", "d"), ("max_ratio_velocity", "d"),
                ("max_ratio_torque", "d"), ("dense_samples", "i"), ("violated_joint", "i"),
-               ("violated_quantity", "i"), ("violated_time", "d"))  # fmt: skip
+               ("violated_quantity", "i"), ("violated_time", "d"),
+               ("goal_violation", "d"))  # fmt: skip
 
 class CInfo(ctypes.Structure):
     _fields_ = [(n, ctypes.c_int if t == "i" else ctypes.c_double) for n, t in INFO_FIELDS]
@@ -189,6 +233,27 @@ CODES = {0: "ok", 1: "bad input", 2: "iteration limit", 3: "infeasible QP",
          4: "line search failed", 5: "stage 1 stalled", 6: "target missed",
          7: "limits broken between samples"}  # fmt: skip
 
+def bind(lib: ctypes.CDLL) -> None:
+    """ctypes signatures of the library's entry points (``ci_plan`` only in a classic build)."""
+    f = lib.ci_plan_p
+    f.restype = ctypes.c_int
+    f.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.POINTER(CInfo), ctypes.c_void_p]
+    if hasattr(lib, "ci_plan"):
+        lib.ci_plan.restype = ctypes.c_int
+        lib.ci_plan.argtypes = [ctypes.POINTER(CTarget), ctypes.c_void_p, ctypes.c_double,
+                                ctypes.c_void_p, ctypes.POINTER(CInfo), ctypes.c_void_p]
+    lib.ci_plan_work_size.restype = ctypes.c_size_t
+
+
+def call_p(lib, p, k: int, m: int, work) -> tuple[int, np.ndarray, dict]:
+    """``ci_plan_p`` on the parameter vector p: (code, controls (k, m), info)."""
+    P = np.ascontiguousarray(p, float)
+    U = np.zeros((k, m))
+    info = CInfo()
+    code = lib.ci_plan_p(P.ctypes.data, U.ctypes.data, ctypes.byref(info), work)
+    return code, U, {n: getattr(info, n) for n, _ in INFO_FIELDS}
+
+
 class CPlanner:
     """The compiled C planner (a shared library of ``casadi_interp_plan*.c``) through ctypes;
     ctypes releases the GIL during ``ci_plan``, so threads with their own instances plan in
@@ -196,16 +261,7 @@ class CPlanner:
 
     def __init__(self, library, dof: int, order: int, intervals: int):
         self.lib = ctypes.CDLL(str(library))
-        self.lib.ci_plan.restype = ctypes.c_int
-        self.lib.ci_plan.argtypes = [
-            ctypes.POINTER(CTarget),
-            ctypes.c_void_p,
-            ctypes.c_double,
-            ctypes.c_void_p,
-            ctypes.POINTER(CInfo),
-            ctypes.c_void_p,
-        ]
-        self.lib.ci_plan_work_size.restype = ctypes.c_size_t
+        bind(self.lib)
         self.m, self.n, self.k = dof, order, intervals
         self.work = (ctypes.c_double * (self.lib.ci_plan_work_size() // 8 + 1))()
 
@@ -228,3 +284,7 @@ class CPlanner:
                                 U.ctypes.data, ctypes.byref(info),
                                 ctypes.addressof(self.work))  # fmt: skip
         return code, U, {n: getattr(info, n) for n, _ in INFO_FIELDS}
+
+    def plan_p(self, p):
+        """(return code, controls (k, m), info dict) of ``ci_plan_p`` for the NLP's p."""
+        return call_p(self.lib, p, self.k, self.m, ctypes.addressof(self.work))
