@@ -63,20 +63,12 @@ def generate(result, out_dir, planner: bool = False) -> list[Path]:
     plan held in memory also the NLP's derivative functions ``casadi_interp_nlp.{h,c}`` (the
     one NLP of its task; a task plan loaded from a file has only its task's text: none).
     With ``planner``: also the planner itself as C99, ``casadi_interp_plan.{h,c}`` and its
-    CasADi-generated functions ``casadi_interp_plan_fns.{h,c}`` (:mod:`.cplan`; CodegenError,
-    before anything is written, for a task it does not plan: via-points, partial targets,
-    end = "smooth", workspaces). Every file is written atomically. Returns the paths written."""
+    CasADi-generated functions ``casadi_interp_plan_fns.{h,c}`` for the plan's task (every
+    task of reach/jerk, order >= 3: :mod:`.cplan`; CodegenError, before anything is written,
+    otherwise). Every file is written atomically. Returns the paths written."""
     if isinstance(result.trajectory, SegmentedTrajectory):
         sampler_source(result.trajectory)  # refuses (CodegenError) before touching out_dir
     task = _task(result)
-    if planner and task is not None:
-        raise CodegenError(
-            f"codegen planner=True: this plan's task ({task_family(task)}) is not planned by"
-            " the C planner, which plans the classic full pose-and-twist target (end free, no"
-            " via-points, tolerances or workspace) with formulation reach and smoothness jerk;"
-            " without planner=True (--planner) the sampler and robot functions are written for"
-            " any plan"
-        )
     out = Path(out_dir)
     _writable(out)
     robot, info = result.robot, dict(result.problem)

@@ -27,7 +27,7 @@ from ..task.target import JointTarget, Target, Waypoint
 from ..task.task import CollisionSpec
 
 AUTO, SQP = "auto", "sqp"
-C = "c"  # the generated C planner run in this process (codegen=True, the classic task)
+C = "c"  # the generated C planner run in this process (codegen=True)
 
 
 # ---- one cache of built problems and solvers ----------------------------------------------------
@@ -167,24 +167,25 @@ def candidate(robot: Robot, built: Built, attempt: Attempt, case: Case, p: np.nd
 
 def compiled_candidate(robot: Robot, built: Built, case: Case) -> Candidate | None:
     """``codegen=True``'s first attempt: the generated C planner (stage 1 and the reach SQP,
-    :mod:`casadi_interp.solvers.native`) run in this process on the classic full-pose case,
-    as a Candidate judged by the usual dense check (``built``: the reach SQP's problem, for
-    the loss and objective). None where it does not apply or no C compiler works."""
-    if not (native.supported(case.spec) and isinstance(case.target, Target) and not case.via
-            and case.collision is None and case.paths is None):  # fmt: skip
+    :mod:`casadi_interp.solvers.native`) run in this process on the case's parameters, any
+    task the C planner takes, as a Candidate judged by the usual dense check (``built``: the
+    reach SQP's problem, for p, the loss and the objective). None where it does not apply or
+    no C compiler works."""
+    if not native.supported(case.spec):
         return None
     planner = native.compiled_planner(robot, case.spec)
     if planner is None:
         return None
+    p = case.params(built)
     t0 = time.perf_counter()
-    code, U, info = planner.plan(case.target, case.X0, case.T)
+    code, U, info = planner.plan_p(p)
     if code == 1:  # the C's own input check (e.g. a start outside the limits): Python decides
         return None
     rep = SolveReport(U, native.STATUS.get(code, f"code {code}"), code == 0,
                       info["iterations"], time.perf_counter() - t0, native.describe(code, info),
                       extras={"elastic_steps": info["elastic_steps"], "c_code": code})  # fmt: skip
     att = Attempt("c/paper-seeded", case.spec, Seed.PAPER, C)
-    return candidate(robot, built, att, case, case.params(built), rep)
+    return candidate(robot, built, att, case, p, rep)
 
 
 def loss_of(built: Built, x: np.ndarray, p: np.ndarray) -> float:

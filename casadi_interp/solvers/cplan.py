@@ -181,7 +181,7 @@ def _task_data(robot, spec: ProblemSpec, bes) -> list[str]:
             f"#define DIST_LO {_c(rules.distance_bound(coll.clearance)) if coll else '0.0'}",
             _ints("SMOOTH_ORDERS", orders), _ints("S1_ANGLE", angles),
             _arr("END_LO", b2.end_lo, "[NE2]"), _arr("END_HI", b2.end_hi, "[NE2]"),
-            _arr("CLASSIC_GP", gp if cl else np.zeros(b2.problem.n_goal), "[NGP2]")]  # fmt: skip
+            *([_arr("CLASSIC_GP", gp, "[NGP2]")] if cl else [])]  # fmt: skip
 
 def planner_sources(robot, spec: ProblemSpec) -> dict[str, str]:
     """File name -> text of the C planner for ``robot`` and the reach/jerk ``spec``."""

@@ -42,7 +42,17 @@ from ..compiled.build import (
 )
 from ..errors import CodegenError
 from ..nlp.spec import ProblemSpec
-from .cplan import CODES, INFO_FIELDS, CInfo, CTarget, planner_sources
+from .cplan import (
+    CODES,
+    INFO_FIELDS,
+    CInfo,
+    CTarget,
+    bind,
+    call_p,
+    classic,
+    describe_task,
+    planner_sources,
+)
 
 log = logging.getLogger(__name__)
 
@@ -59,20 +69,21 @@ _WARNED: list[str] = []  # the one warning of this process
 
 
 def supported(spec: ProblemSpec) -> bool:
-    """Whether the C planner plans ``spec``: the classic full-pose task (no via-points,
-    partial goals, smooth end or workspace), formulation "reach", smoothness "jerk", order ≥ 3."""
-    return (spec.task is None or spec.task.classic) and spec.formulation == "reach" and (
-        spec.smoothness == "jerk" and spec.order >= 3)  # fmt: skip
+    """Whether the C planner plans ``spec``: formulation "reach", smoothness "jerk", order ≥ 3,
+    any task the dense SQP plans (partial goals, joint goals, via-points, smooth end,
+    workspace distances, path constraints)."""
+    return spec.formulation == "reach" and spec.smoothness == "jerk" and spec.order >= 3
 
 
-def _classic(spec: ProblemSpec) -> ProblemSpec:
-    return dataclasses.replace(spec, task=None)
+def _structure(spec: ProblemSpec) -> ProblemSpec:
+    """The cache key's spec: a classic TaskSpec is the paper's goal (task None)."""
+    return dataclasses.replace(spec, task=None) if classic(spec) else spec
 
 
 def compiled_planner(robot, spec: ProblemSpec) -> CompiledPlanner | None:
     """The compiled C planner of ``robot`` and ``spec`` (built at most once per process and
     once per structure on disk), or None when there is no working C compiler (warned once)."""
-    spec = _classic(spec)
+    spec = _structure(spec)
     key = (robot.fingerprint, spec)
     with _LOCK:
         if key in _LOADED:
@@ -144,7 +155,7 @@ def library(robot, spec: ProblemSpec) -> Path:
         stats["hits"] += 1
         return lib
     what = (f"the C planner for robot {robot.name!r} (order {spec.order}, {spec.intervals}"
-            f" intervals, {spec.constraint_points} constraint points)")  # fmt: skip
+            f" intervals, {spec.constraint_points} constraint points; {describe_task(spec)})")
     log.info("compiling %s: once per structure, into %s", what, root)
     try:
         tmp = Path(tempfile.mkdtemp(prefix=".build-", dir=root))  # mode 0o700
@@ -214,11 +225,7 @@ class CompiledPlanner:
             self.lib = ctypes.CDLL(str(self.path))
         except OSError as e:
             raise CodegenError(f"cannot load the C planner {str(path)!r}: {e}") from e
-        f = self.lib.ci_plan
-        f.restype = ctypes.c_int
-        f.argtypes = [ctypes.POINTER(CTarget), ctypes.c_void_p, ctypes.c_double,
-                      ctypes.c_void_p, ctypes.POINTER(CInfo), ctypes.c_void_p]  # fmt: skip
-        self.lib.ci_plan_work_size.restype = ctypes.c_size_t
+        bind(self.lib)
         self._words = self.lib.ci_plan_work_size() // 8 + 1
         self._local = threading.local()
 
@@ -244,6 +251,11 @@ class CompiledPlanner:
         code = self.lib.ci_plan(ctypes.byref(t), X0.ctypes.data, float(duration), U.ctypes.data,
                                 ctypes.byref(info), ctypes.addressof(self._work()))  # fmt: skip
         return code, U, {n: getattr(info, n) for n, _ in INFO_FIELDS}
+
+    def plan_p(self, p: np.ndarray) -> tuple[int, np.ndarray, dict]:
+        """(return code, controls (k, m), info) of ``ci_plan_p`` for the NLP's parameters p
+        (:meth:`casadi_interp.nlp.problem.Problem.parameters`), any task of the structure."""
+        return call_p(self.lib, p, self.k, self.m, ctypes.addressof(self._work()))
 
 
 #: ci_plan's codes as the SQP's report statuses
