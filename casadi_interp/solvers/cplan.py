@@ -11,6 +11,7 @@ process: :mod:`.native`.
 from __future__ import annotations
 
 import ctypes
+import inspect
 import os
 import tempfile
 from importlib import resources
@@ -18,6 +19,7 @@ from pathlib import Path
 from typing import cast
 
 import casadi as ca
+import daqp
 import numpy as np
 
 from ..errors import CodegenError
@@ -122,6 +124,9 @@ def _options(bes) -> list[str]:
                                " planner shares it")  # fmt: skip
         v = getattr(o1, f)
         out.append(f"#define {f.upper()} {int(v) if isinstance(v, int) else _c(v)}")
+    # the row DAQP (sqp_core's QP solver) ignores: |row · R⁻¹|² below its zero_tol
+    zero_tol = inspect.signature(daqp.solve).parameters["zero_tol"].default
+    out.append(f"#define ZERO_TOL {_c(zero_tol)}")
     if o1.f_stall or o2.f_stall:
         raise CodegenError("codegen --planner: sqp option f_stall is not in the C planner")
     for tag, o in (("S1", o1), ("S2", o2)):
