@@ -70,3 +70,26 @@ def task(robot: ci.Robot, family: str, seed: int) -> tuple[ci.Target | ci.JointT
         lo, hi = np.minimum(p0, p) - 0.15, np.maximum(p0, p) + 0.15
         return full, {"constraints": [ci.TcpBox(lo, hi)]}
     raise ValueError(f"family {family!r}: not one of {FAMILIES}")
+
+
+#: the agreement tests' combined tasks: each family once, a few to a structure (one compile
+#: each); the goal is the first family's, the keywords are merged
+GROUPS = {"A": ("position", "via position", "smooth end"),
+          "B": ("axis", "via q", "obstacle"),
+          "C": ("tolerances", "floor", "tcp box"),
+          "D": ("free twist", "self collision", "keep axis"),
+          "E": ("joint", "tcp speed", "tcp acceleration"),
+          "F": ("via pose", "line path", "obstacle")}  # fmt: skip
+
+
+def combined(robot: ci.Robot, families, seed: int) -> tuple[ci.Target | ci.JointTarget, dict]:
+    """The goal of ``families[0]``'s task ``seed`` with every family's keywords (constraints
+    concatenated); a family name alone is its own task."""
+    if isinstance(families, str):
+        families = GROUPS.get(families, (families,))
+    goal, kw = task(robot, families[0], seed)
+    kw = dict(kw)
+    for fam in families[1:]:
+        for key, val in task(robot, fam, seed)[1].items():
+            kw[key] = [*kw[key], *val] if key == "constraints" and key in kw else val
+    return goal, kw

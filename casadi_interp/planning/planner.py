@@ -43,6 +43,7 @@ from .attempt import (
     SQP,
     Attempt,
     Built,
+    C,
     Candidate,
     Case,
     Seed,
@@ -169,8 +170,10 @@ class Planner(Seeders):
         goal[0] = q_near
         goal[2:] = 0.0
         x0 = seed.steer_controls(s.order, s.intervals, case.X0, goal, case.T).ravel()
+        # the re-plan runs in Python: a C plan's (codegen=True) on the same SQP
+        solver = SQP if best.attempt.solver == C else best.attempt.solver
         att = dataclasses.replace(best.attempt, name=best.attempt.name + "/nearest-turn",
-                                  spec=s)  # fmt: skip
+                                  spec=s, solver=solver)  # fmt: skip
         cand = self._run(att, case, [x0])
         return cand if cand.check.ok else None
 

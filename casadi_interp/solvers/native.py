@@ -180,7 +180,7 @@ def library(robot, spec: ProblemSpec) -> Path:
                     "spec": dataclasses.asdict(spec), "cc": cc_version,
                     "cflags": list(PLAN_CFLAGS), "compile_time": seconds,
                     "created": time.strftime("%Y-%m-%d %H:%M:%S")}  # fmt: skip
-        (tmp / "manifest.json").write_text(json.dumps(manifest, indent=1))
+        (tmp / "manifest.json").write_text(json.dumps(manifest, indent=1, default=_json))
         stats["compiles"] += 1
         stats["compile_time"] += seconds
         log.info("compiled %s in %.1f s", so.name, seconds)
@@ -199,6 +199,11 @@ def library(robot, spec: ProblemSpec) -> Path:
         raise CodegenError(f"cache directory {str(root)!r}: cannot write ({e})") from e
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
+
+
+def _json(value):
+    """A task's numbers (arrays) and other objects in the manifest: lists, else their repr."""
+    return value.tolist() if hasattr(value, "tolist") else repr(value)
 
 
 def _run(cc: list[str], cmds: list[list[str]], cwd: Path) -> None:
