@@ -73,13 +73,30 @@ def test_any_plan_generates_a_sampler_equal_to_python(kind, tmp_path):
     np.testing.assert_allclose(got, traj.sample(times), rtol=1e-9, atol=1e-9)
 
 
-def test_planner_for_a_task_is_refused_by_name_and_writes_nothing(tmp_path):
-    """planner=True on a via-point plan: a CodegenError naming the task family and what the C
-    planner plans, before the folder is made."""
+def test_planner_of_a_task_plan_is_written(tmp_path):
+    """planner=True on a plan with two via-points (examples/irb120_via.toml): its C planner,
+    ci_plan_p on the NLP's parameter vector (its layout in the header), no ci_target entry."""
     res = _task_plan("via")
+    names = {p.name for p in generate(res, tmp_path / "gen", planner=True)}
+    assert {"casadi_interp_plan.c", "casadi_interp_plan_fns.c"} <= names
+    header = (tmp_path / "gen" / "casadi_interp_plan.h").read_text()
+    assert "#define CI_PLAN_CLASSIC 0 " in header and "#define CI_PLAN_GOALS 3 " in header
+    assert "int ci_plan_p(const double *p" in header
+
+
+def test_planner_refusals_write_nothing(tmp_path):
+    """planner=True: a task plan loaded from a file (its task kept as text) and a plan of
+    another objective are refused (CodegenError saying why) before the folder is made."""
+    res = _task_plan("position")
+    res.save(tmp_path / "plan.json")
+    loaded = ci.load_result(tmp_path / "plan.json")
     out = tmp_path / "gen"
-    with pytest.raises(ci.CodegenError, match=r"via-point.*full pose-and-twist"):
-        generate(res, out, planner=True)
+    with pytest.raises(ci.CodegenError, match="loaded from a file"):
+        generate(loaded, out, planner=True)
+    torque = ci.plan(ci.load_robot("irb120"), ci.paper_target(), 2.0, q0=np.zeros(6),
+                     smoothness="torque", intervals=6)  # fmt: skip
+    with pytest.raises(ci.CodegenError, match="smoothness 'torque'"):
+        generate(torque, out, planner=True)
     assert not out.exists()
 
 

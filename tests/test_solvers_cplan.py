@@ -91,19 +91,16 @@ def test_a_start_at_joint_limits_agrees_with_python(cplanner, pyplanner, irb120)
 
 
 def test_generated_files_and_refusals(gen, irb120):
-    """generate(planner=True) writes the planner files; a partial target is refused."""
+    """generate(planner=True) writes the planner files (ci_plan for the classic task); another
+    formulation or order < 3 is refused."""
     for name in ("casadi_interp_plan.h", "casadi_interp_plan.c", "casadi_interp_traj.c"):
         assert (gen / name).exists()
+    assert "#define CI_PLAN_CLASSIC 1 " in (gen / "casadi_interp_plan.h").read_text()
     res = ci.plan(irb120, ci.paper_target(), T, q0=np.zeros(6), solver="sqp")
-
-    class Partial:
-        position, orientation = res.target.position, None
-        linear_velocity = angular_velocity = np.zeros(3)
-
-    with pytest.raises(CodegenError, match="orientation"):
-        plan_sources(_Replaced(res, target=Partial()))
-    with pytest.raises(CodegenError, match="obstacles"):
-        plan_sources(_Replaced(res, problem={**res.problem, "obstacles": [1]}))
+    with pytest.raises(CodegenError, match="formulation 'paper'"):
+        plan_sources(_Replaced(res, problem={**res.problem, "formulation": "paper"}))
+    with pytest.raises(CodegenError, match="order 2"):
+        plan_sources(_Replaced(res, problem={**res.problem, "order": 2}))
 
 
 class _Replaced:

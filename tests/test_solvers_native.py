@@ -94,10 +94,14 @@ def test_table4_with_codegen_is_the_c_planner(cplanner, irb120, tmp_path):
     assert np.abs(mem.controls - res.controls).max() <= 1e-8 * (1 + np.abs(U).max())
 
 
-def test_a_task_keeps_the_python_sqp(cplanner, irb120):
-    """codegen=True on a position-only target: no C attempt (not the classic task)."""
-    target = ci.Target(position=ci.paper_target().position)
-    res = ci.plan(irb120, target, T, q0=np.zeros(6), codegen=True, raise_on_failure=False)
+def test_what_the_c_planner_does_not_take_keeps_the_python_sqp(cplanner, irb120):
+    """codegen=True with smoothness "torque" (not a quadratic objective: no C planner) or
+    formulation "paper": no C attempt; every reach/jerk task is supported."""
+    assert not native.supported(ProblemSpec(smoothness="torque"))
+    assert not native.supported(ProblemSpec(formulation="paper"))
+    assert not native.supported(ProblemSpec(3, 6, smoothness="acceleration"))
+    res = ci.plan(irb120, ci.paper_target(), T, q0=np.zeros(6), codegen=True,
+                  smoothness="torque", raise_on_failure=False)  # fmt: skip
     assert all(a.solver != "c" for a in res.attempts) and res.attempts
 
 

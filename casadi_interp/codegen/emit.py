@@ -69,6 +69,7 @@ def generate(result, out_dir, planner: bool = False) -> list[Path]:
     if isinstance(result.trajectory, SegmentedTrajectory):
         sampler_source(result.trajectory)  # refuses (CodegenError) before touching out_dir
     task = _task(result)
+    plan_texts = plan_sources(result) if planner else {}  # refuses before writing anything
     out = Path(out_dir)
     _writable(out)
     robot, info = result.robot, dict(result.problem)
@@ -77,7 +78,6 @@ def generate(result, out_dir, planner: bool = False) -> list[Path]:
     }).items() if k != "task"}  # fmt: skip
     solver = info.get("solver", "ipopt")
     what = f"for robot {robot.name!r} (T = {result.trajectory.duration:g} s)"
-    plan_texts = plan_sources(result) if planner else {}  # refuses before writing anything
     header, source = sampler_source(result.trajectory, what)
     nlp = not isinstance(task, str)  # a loaded result keeps its task as text only
     texts = {"casadi_interp_traj.h": header, "casadi_interp_traj.c": source,
