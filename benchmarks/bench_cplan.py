@@ -18,6 +18,14 @@ compiled Table IV plan spends where (ci_plan, making the Trajectory, verify.chec
 a yardstick of issue #21: one plain warm Ipopt solve of Table IV's reach NLP (CasADi defaults).
 Targets: Table IV with codegen=True ≤ 2.5 ms and ≥ 5x faster than in memory, the same controls
 as the standalone C planner.
+
+    python benchmarks/bench_cplan.py --families "position,via q" [--n 200]
+
+runs only the task families instead (benchmarks/random_tasks.py, seeds 0..n-1, a family name or
+a GROUPS letter): per family the C planner codegen=True loads (ci_plan_p, median of 3 calls)
+against the Python SQP under the same rule (reference_case, one call): the same success, the
+controls' agreement (max |ΔU| / (1 + max |U|)) and the objectives' where both plan, median
+times. Writes bench_cplan_families.csv.
 """
 
 from __future__ import annotations
@@ -38,11 +46,12 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import yardstick  # noqa: E402
 from random_targets import witnessed_targets  # noqa: E402
+from random_tasks import combined  # noqa: E402
 
 import casadi_interp as ci  # noqa: E402
 from casadi_interp import codegen  # noqa: E402
 from casadi_interp.check import verify  # noqa: E402
-from casadi_interp.codegen.cplan import reference_plan
+from casadi_interp.codegen.cplan import reference_case, reference_plan, task_case  # noqa: E402
 from casadi_interp.compiled import build
 from casadi_interp.motion.trajectory import Trajectory  # noqa: E402
 from casadi_interp.nlp.spec import ProblemSpec  # noqa: E402
@@ -75,8 +84,12 @@ def main(argv=None) -> int:
     ap.add_argument("--inproc-reps", type=int, default=30)
     ap.add_argument("--inproc-targets", type=int, default=40)
     ap.add_argument("--out", default=str(Path(__file__).parent / "results"))
+    ap.add_argument("--families", default="", help="comma-separated task families or groups")
+    ap.add_argument("--n", type=int, default=200, help="seeds per family (--families)")
     a = ap.parse_args(argv)
     robot, X0, T = ci.load_robot("irb120"), np.zeros((4, 6)), 2.0
+    if a.families:
+        return families(robot, [f.strip() for f in a.families.split(",")], a.n, Path(a.out))
     res = ci.plan(robot, ci.paper_target(), T, q0=np.zeros(6), solver="sqp")
     tmp = Path(tempfile.mkdtemp(prefix="bench-cplan-"))
     codegen.generate(res, tmp, planner=True)
@@ -219,6 +232,65 @@ def inprocess(robot, standalone: CPlanner, reps: int, n_targets: int) -> list[st
         f" ({1e3 * t4c:.2f} ms); >= 5x in memory: {'met' if t4m / t4c >= 5 else 'NOT met'}"
         f" ({t4m / t4c:.1f}x).",
     ]
+
+
+def families(robot, names, n: int, out: Path) -> int:
+    """C (ci_plan_p, the codegen=True library) vs the Python SQP under the same rule, per task
+    family, on seeds 0..n-1."""
+    import os
+
+    os.environ[build.CACHE_ENV] = tempfile.mkdtemp(prefix="bench-cplan-cache-")
+    native.forget()
+    py, X0, T = ci.Planner(robot, solver="sqp"), np.zeros((4, 6)), 2.0
+    rows, lines = [], [f"# C planner vs Python SQP (same rule) per task family, seeds 0..{n - 1}",
+                       "", f"Machine: {platform.machine()}, {platform.processor() or ''};"
+                       f" Python {platform.python_version()}.", ""]  # fmt: skip
+    for fam in names:
+        def case(s, fam=fam):
+            goal, kw = combined(robot, fam, s)
+            return task_case(py, goal, T, X0, **kw)
+
+        c0 = case(0)
+        t0 = time.perf_counter()
+        cp = native.compiled_planner(robot, c0.spec)
+        compile_s = time.perf_counter() - t0
+        built = py._build(c0.spec, "sqp")
+        fr = []
+        for s in range(n):
+            cs = case(s)
+            p = cs.params(built)
+            (code, U, _), tc = timed(lambda p=p, cp=cp: cp.plan_p(p), 3)
+            (ok, Up), tp = timed(lambda cs=cs: reference_case(py, cs), 1)
+            err = obj = np.nan
+            if ok and code == 0:
+                err = float(np.abs(U - Up).max() / (1 + np.abs(Up).max()))
+                fc, fp = (built.backend.objective(V.ravel(), p) for V in (U, Up))
+                obj = abs(fc - fp) / abs(fp)
+            fr.append({"family": fam, "seed": s, "c_code": code, "python_ok": ok,
+                       "controls_rel": err, "objective_rel": obj,
+                       "c_ms": 1e3 * np.median(tc), "python_ms": 1e3 * tp[0]})  # fmt: skip
+        rows += fr
+        both = [r for r in fr if r["python_ok"] and r["c_code"] == 0]
+        errs = np.array([r["controls_rel"] for r in both])
+        objs = np.array([r["objective_rel"] for r in both])
+        cms = np.array([r["c_ms"] for r in fr])
+        pms = np.array([r["python_ms"] for r in fr])
+        same = sum((r["c_code"] == 0) == r["python_ok"] for r in fr)
+        lines.append(
+            f"{fam}: same success {same}/{n} (C plans {sum(r['c_code'] == 0 for r in fr)},"
+            f" Python {sum(r['python_ok'] for r in fr)}); both plan {len(both)}: controls"
+            f" <= 1e-8 {int(np.sum(errs <= 1e-8))}, <= 1e-6 {int(np.sum(errs <= 1e-6))},"
+            f" max {errs.max(initial=0):.1e}; objectives max rel diff"
+            f" {objs.max(initial=0):.1e}; median C {np.median(cms):.2f} ms, Python (same"
+            f" rule) {np.median(pms):.1f} ms, ratio {np.median(pms) / np.median(cms):.0f}x;"
+            f" C planner compiled in {compile_s:.1f} s")  # fmt: skip
+        print(lines[-1], flush=True)
+    out.mkdir(parents=True, exist_ok=True)
+    with open(out / "bench_cplan_families.csv", "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    return 0 if all((r["c_code"] == 0) == r["python_ok"] for r in rows) else 1
 
 
 if __name__ == "__main__":
