@@ -288,7 +288,8 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--out", metavar="DIR", required=True, help="output folder")
     sp.add_argument("--planner", action="store_true",
                     help="also write the planner itself as C99 (casadi_interp_plan.h/.c:"
-                         " ci_plan plans any full pose-and-twist target)")  # fmt: skip
+                         " ci_plan_p plans the problem's task on its parameter vector,"
+                         " ci_plan any full pose-and-twist target)")  # fmt: skip
 
     sp = add("cache", "the compiled-planner cache: where it is and how big (info), or empty it"
              " (clear)", "The cache of compiled NLPs (codegen=True): $CASADI_INTERP_CACHE, else"

@@ -1,11 +1,14 @@
 """The generated C planner's sources (``casadi_interp_plan.{h,c}``) and its ctypes binding.
 
-The SQP's nonlinear functions are CasADi-generated from the dense SQP back-end's MX graphs
-(``casadi_interp_plan_fns.{h,c}``: RNEA per point run in a loop, not unrolled); every constant
-and stopping rule is read from the back-ends' options; the rest — point maps, linear rows, the
-jerk quadratic, the SQP loop, the QP, stage 1, nearest turn, steer_controls and the dense
-check — is the C in ``templates/``. Exported files: :mod:`casadi_interp.codegen`; run in this
-process: :mod:`.native`.
+The SQP's nonlinear functions are CasADi-generated from the dense SQP back-ends' own MX graphs
+(``SqpBackend.fn_mx`` / ``fn_val_mx`` with their real inputs Q, Q̇, Q̈, QG, Q̇G, GP, and
+``goal_hess``; ``casadi_interp_plan_fns.{h,c}``: RNEA per point run in a loop, not unrolled), so
+every task the SQP plans — goals at T and at via times, distance rows, path rows — is stated
+once; the sizes, the goal rows' bounds, the distance bound, the smooth end's orders and every
+SQP option are read from the back-ends; the rest — point and goal-time maps, linear rows, the
+jerk quadratic, the chain rule of the rows to U, the SQP loop, the QP, stage 1, nearest turn,
+steer_controls and the dense check — is the C in ``templates/``. Exported files:
+:mod:`casadi_interp.codegen`; run in this process: :mod:`.native`.
 """
 
 from __future__ import annotations
