@@ -177,3 +177,18 @@ def test_strict_c99_sanitizers_and_bad_parameters(irb120, py, fast_cache, tmp_pa
     for key in ("nan_goal", "nan_late", "t_zero", "t_negative", "t_inf", "via_late",
                 "start_outside", "null_work", "null_p"):  # fmt: skip
         assert out[key] == 1, key
+
+
+def test_the_c_dense_check_catches_a_distance_dip_between_points(irb120, py, fast_cache):
+    """An obstacle task (random_tasks "obstacle", seed 109) whose reach SQP keeps the distance
+    rows at the constraint points while link 6 dips below the 10 mm clearance between them: the
+    C planner's dense check says so (CI_PLAN_LIMITS_BETWEEN, quantity 5 = distance, at the
+    time verify.check finds), as the Python rule does."""
+    case = _case(py, irb120, "obstacle", 109)
+    cp = native.compiled_planner(irb120, case.spec)
+    code, U, info = cp.plan_p(case.params(py._build(case.spec, "sqp")))
+    ok, _ = reference_case(py, case)
+    chk = case.check(Trajectory(case.T, case.X0, U, robot=irb120), irb120)
+    assert not ok and not chk.ok and code == 7 and info["violated_quantity"] == 5
+    hit = chk.violations[0]
+    assert hit.distance < hit.clearance and abs(info["violated_time"] - hit.time) <= 0.01

@@ -83,6 +83,11 @@ def plan_functions(robot, spec: ProblemSpec, bes=None) -> list[ca.Function]:
                            [robot.symbolic["inverse_dynamics"](q, qd, qdd)]))  # fmt: skip
     T, tw = robot.symbolic["fk_twist"](q, qd)
     fns.append(ca.Function("ci_plan_fkt", [q, qd], [T, tw]))
+    be = bes[1]
+    if be.n_dist:  # the same distance rows at one state, for the dense check
+        op = ca.SX.sym("op", be.problem.n_obstacle)
+        dist, _ = be.collision.rows(robot, q, op)
+        fns.append(ca.Function("ci_plan_dist", [q] + ([op] if op.numel() else []), [dist]))
     return fns
 
 def classic(spec: ProblemSpec) -> bool:
@@ -185,7 +190,9 @@ def _task_data(robot, spec: ProblemSpec, bes) -> list[str]:
     return [f"#define G {len(b2.goals)}", f"#define NGP2 {b2.problem.n_goal}",
             f"#define NE1 {b1.ne}", f"#define NE2 {b2.ne}", f"#define ND {b2.n_dist}",
             f"#define NPR {b2.n_path}", f"#define NSE {len(orders)}",
-            f"#define CLASSIC {int(cl)}",
+            f"#define CLASSIC {int(cl)}", f"#define NOBS {b2.problem.n_obstacle}",
+            f"#define GP_OBS {b2.problem.n_goal_only}",
+            f"#define CLEARANCE {_c(coll.clearance) if coll else '0.0'}",
             f"#define DIST_LO {_c(rules.distance_bound(coll.clearance)) if coll else '0.0'}",
             _ints("SMOOTH_ORDERS", orders), _ints("S1_ANGLE", angles),
             _arr("END_LO", b2.end_lo, "[NE2]"), _arr("END_HI", b2.end_hi, "[NE2]"),

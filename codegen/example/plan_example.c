@@ -20,6 +20,9 @@
 #if CI_PLAN_DOF != CI_DOF || CI_PLAN_ORDER != CI_ORDER || CI_PLAN_INTERVALS != CI_INTERVALS
 #error "casadi_interp_plan.h and casadi_interp_traj.h are of different structures"
 #endif
+#if !CI_PLAN_CLASSIC
+#error "this example plans full pose-and-twist targets (ci_plan); a task's planner takes the NLP's parameter vector: ci_plan_p (see casadi_interp_plan.h)"
+#endif
 
 static double now(void) {
     struct timespec ts;
