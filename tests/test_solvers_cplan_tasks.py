@@ -71,7 +71,7 @@ def _agree(U, Up):
 def test_c_planner_agrees_with_the_python_sqp(group, irb120, py, fast_cache):
     """ci_plan_p on the NLP's p (Problem.parameters) and the Python SQP under the same rule:
     the same success, controls to 1e-8; each C plan passes verify.check on its own; the
-    parameter layout in the header is Problem.parameters'."""
+    parameter layout in the header is Problem.parameters'; a task build has no ci_plan."""
     cases = [_case(py, irb120, group, s) for s in SEEDS[group]]
     cp = native.compiled_planner(irb120, cases[0].spec)
     assert cp is not None
@@ -79,6 +79,9 @@ def test_c_planner_agrees_with_the_python_sqp(group, irb120, py, fast_cache):
     built = py._build(cases[0].spec, "sqp")
     assert f"#define CI_PLAN_NP {built.problem.n_p} " in header
     assert f"#define CI_PLAN_GOALS {len(built.problem.goals)} " in header
+    assert "#define CI_PLAN_CLASSIC 0 " in header  # ci_plan_p only: no ci_target entry
+    with pytest.raises(ci.CodegenError, match="ci_plan_p"):
+        cp.plan(ci.paper_target(), X0, T)
     oks = []
     for case in cases:
         code, U, info = cp.plan_p(case.params(built))

@@ -31,6 +31,7 @@ from ..nlp.problem import Problem
 from ..nlp.spec import ProblemSpec, stage1_spec
 from ..task.goal import goal_params
 from ..task.target import Target
+from . import sqp_core
 from .sqp import SqpBackend
 
 
@@ -135,6 +136,7 @@ def _options(bes) -> list[str]:
     # the row DAQP (sqp_core's QP solver) ignores: |row · R⁻¹|² below its zero_tol
     zero_tol = inspect.signature(daqp.solve).parameters["zero_tol"].default
     out.append(f"#define ZERO_TOL {_c(zero_tol)}")
+    out.append(f"#define QP_PRIMAL_TOL {_c(sqp_core.QP_PRIMAL_TOL)}")
     if o1.f_stall or o2.f_stall:
         raise CodegenError("codegen --planner: sqp option f_stall is not in the C planner")
     for tag, o in (("S1", o1), ("S2", o2)):
@@ -290,7 +292,11 @@ class CPlanner:
         return t
 
     def plan(self, target, start, duration: float, controls=None):
-        """(return code, controls (k, m), info dict); ``target`` a Target or a CTarget."""
+        """(return code, controls (k, m), info dict); ``target`` a Target or a CTarget (the
+        classic task's ``ci_plan``; any task: :meth:`plan_p`)."""
+        if not hasattr(self.lib, "ci_plan"):
+            raise CodegenError("this C planner's task is not the full pose: it has ci_plan_p"
+                               " only; call plan_p(Problem.parameters(...))")  # fmt: skip
         ct = target if isinstance(target, CTarget) else self.c_target(target)
         X0 = np.ascontiguousarray(start, float)
         U = np.zeros((self.k, self.m)) if controls is None else controls

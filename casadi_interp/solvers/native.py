@@ -241,7 +241,11 @@ class CompiledPlanner:
         return w
 
     def plan(self, target, start, duration: float) -> tuple[int, np.ndarray, dict]:
-        """(return code (:data:`.cplan.CODES`), controls (k, m), info) for a full Target."""
+        """(return code (:data:`.cplan.CODES`), controls (k, m), info) for a full Target (a
+        planner of the classic task: ``ci_plan``; any task: :meth:`plan_p`)."""
+        if not hasattr(self.lib, "ci_plan"):
+            raise CodegenError("this C planner's task is not the full pose: it has ci_plan_p"
+                               " only; call plan_p(Problem.parameters(...))")  # fmt: skip
         t = CTarget()
         t.position[:] = [float(v) for v in target.position]
         t.rotation[:] = [float(v) for v in np.asarray(target.orientation, float).ravel()]

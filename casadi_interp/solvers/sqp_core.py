@@ -19,6 +19,8 @@ import daqp
 import numpy as np
 
 BIG = 1e30
+#: DAQP's primal tolerance in the SQP's QPs (the generated C planner reads it too)
+QP_PRIMAL_TOL = 1e-9
 
 
 @dataclass
@@ -102,7 +104,8 @@ def solve(evaluate, x0, lo, hi, opts: Options | None = None) -> Result:
         keep = np.flatnonzero(near)
         blo, bhi = lo - g, hi - g
         for _ in range(10):
-            d, lam_k, flag = _qp(H, grad, J[keep], blo[keep], bhi[keep], eq[keep], 1e-9)
+            d, lam_k, flag = _qp(H, grad, J[keep], blo[keep], bhi[keep], eq[keep],
+                                 QP_PRIMAL_TOL)
             if flag not in (1, 2):
                 break
             pred = violation(J @ d, blo, bhi)  # rows the step would break
