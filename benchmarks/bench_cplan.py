@@ -23,7 +23,8 @@ as the standalone C planner.
 
 runs only the task families instead (benchmarks/random_tasks.py, seeds 0..n-1, a family name or
 a GROUPS letter): per family the C planner codegen=True loads (ci_plan_p, median of 3 calls)
-against the Python SQP under the same rule (reference_case, one call): the same success, the
+against the Python SQP under the same rule (reference_case, one call): the same success (by C's
+own dense check, and by verify.check of the C controls as codegen=True judges them), the
 controls' agreement (max |ΔU| / (1 + max |U|)) and the objectives' where both plan, median
 times. Writes bench_cplan_families.csv.
 """
@@ -261,12 +262,14 @@ def families(robot, names, n: int, out: Path) -> int:
             p = cs.params(built)
             (code, U, _), tc = timed(lambda p=p, cp=cp: cp.plan_p(p), 3)
             (ok, Up), tp = timed(lambda cs=cs: reference_case(py, cs), 1)
+            judged = cs.check(Trajectory(cs.T, cs.X0, U, robot=robot), robot).ok
             err = obj = np.nan
             if ok and code == 0:
                 err = float(np.abs(U - Up).max() / (1 + np.abs(Up).max()))
                 fc, fp = (built.backend.objective(V.ravel(), p) for V in (U, Up))
                 obj = abs(fc - fp) / abs(fp)
             fr.append({"family": fam, "seed": s, "c_code": code, "python_ok": ok,
+                       "c_by_verify_check": judged,
                        "controls_rel": err, "objective_rel": obj,
                        "c_ms": 1e3 * np.median(tc), "python_ms": 1e3 * tp[0]})  # fmt: skip
         rows += fr
@@ -276,9 +279,11 @@ def families(robot, names, n: int, out: Path) -> int:
         cms = np.array([r["c_ms"] for r in fr])
         pms = np.array([r["python_ms"] for r in fr])
         same = sum((r["c_code"] == 0) == r["python_ok"] for r in fr)
+        same_v = sum(r["c_by_verify_check"] == r["python_ok"] for r in fr)
         lines.append(
             f"{fam}: same success {same}/{n} (C plans {sum(r['c_code'] == 0 for r in fr)},"
-            f" Python {sum(r['python_ok'] for r in fr)}); both plan {len(both)}: controls"
+            f" Python {sum(r['python_ok'] for r in fr)}; C's controls judged by verify.check as"
+            f" codegen=True does: {same_v}/{n}); both plan {len(both)}: controls"
             f" <= 1e-8 {int(np.sum(errs <= 1e-8))}, <= 1e-6 {int(np.sum(errs <= 1e-6))},"
             f" max {errs.max(initial=0):.1e}; objectives max rel diff"
             f" {objs.max(initial=0):.1e}; median C {np.median(cms):.2f} ms, Python (same"

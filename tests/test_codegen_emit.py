@@ -101,10 +101,13 @@ def test_planner_refusals_write_nothing(tmp_path):
 
 
 def test_cli_codegen_of_a_via_problem(tmp_path, capsys):
-    """`casadi-interp codegen examples/irb120_via.toml --out DIR` writes the plan's C."""
+    """`casadi-interp codegen examples/irb120_via.toml --out DIR --planner` writes the plan's C,
+    its task's C planner included."""
     from casadi_interp.cli import main
 
     out = tmp_path / "via"
-    assert main(["codegen", str(ROOT / "examples" / "irb120_via.toml"), "--out", str(out)]) == 0
+    assert main(["codegen", str(ROOT / "examples" / "irb120_via.toml"), "--out", str(out),
+                 "--planner"]) == 0  # fmt: skip
     assert (out / "casadi_interp_traj.c").exists() and (out / "plan.json").exists()
+    assert "int ci_plan_p(" in (out / "casadi_interp_plan.h").read_text()
     assert "wrote C sources" in capsys.readouterr().out
