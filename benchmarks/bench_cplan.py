@@ -27,6 +27,11 @@ against the Python SQP under the same rule (reference_case, one call): the same 
 own dense check, and by verify.check of the C controls as codegen=True judges them), the
 controls' agreement (max |ΔU| / (1 + max |U|)) and the objectives' where both plan, median
 times. Writes bench_cplan_families.csv.
+
+    python benchmarks/bench_cplan.py --tasks-inproc [--reps 5]
+
+plans one task of each GROUPS structure with Planner(codegen=True) and in memory, interleaved
+(after a warm-up plan each), and prints the medians, their ratio and the controls' agreement.
 """
 
 from __future__ import annotations
@@ -47,7 +52,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import yardstick  # noqa: E402
 from random_targets import witnessed_targets  # noqa: E402
-from random_tasks import combined  # noqa: E402
+from random_tasks import GROUPS, combined  # noqa: E402
 
 import casadi_interp as ci  # noqa: E402
 from casadi_interp import codegen  # noqa: E402
@@ -87,10 +92,14 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default=str(Path(__file__).parent / "results"))
     ap.add_argument("--families", default="", help="comma-separated task families or groups")
     ap.add_argument("--n", type=int, default=200, help="seeds per family (--families)")
+    ap.add_argument("--tasks-inproc", action="store_true",
+                    help="codegen=True vs in memory on one task of each GROUPS structure")
     a = ap.parse_args(argv)
     robot, X0, T = ci.load_robot("irb120"), np.zeros((4, 6)), 2.0
     if a.families:
         return families(robot, [f.strip() for f in a.families.split(",")], a.n, Path(a.out))
+    if a.tasks_inproc:
+        return tasks_inproc(robot, a.reps if a.reps != 200 else 5)
     res = ci.plan(robot, ci.paper_target(), T, q0=np.zeros(6), solver="sqp")
     tmp = Path(tempfile.mkdtemp(prefix="bench-cplan-"))
     codegen.generate(res, tmp, planner=True)
@@ -233,6 +242,31 @@ def inprocess(robot, standalone: CPlanner, reps: int, n_targets: int) -> list[st
         f" ({1e3 * t4c:.2f} ms); >= 5x in memory: {'met' if t4m / t4c >= 5 else 'NOT met'}"
         f" ({t4m / t4c:.1f}x).",
     ]
+
+
+def tasks_inproc(robot, reps: int) -> int:
+    """Planner(codegen=True) against the in-memory planner on one task per GROUPS structure."""
+    import os
+
+    os.environ[build.CACHE_ENV] = tempfile.mkdtemp(prefix="bench-cplan-cache-")
+    native.forget()
+    comp, mem, X0 = ci.Planner(robot, codegen=True), ci.Planner(robot), np.zeros((4, 6))
+    for grp, seed in (("A", 0), ("B", 0), ("C", 2), ("D", 2), ("E", 0), ("F", 1)):
+        goal, kw = combined(robot, grp, seed)
+        comp.plan(goal, 2.0, start=X0, **kw)  # the compile and the builds
+        mem.plan(goal, 2.0, start=X0, **kw)
+        tc, tm = [], []
+        for _ in range(reps):
+            a, t = timed(lambda g=goal, k=kw: comp.plan(g, 2.0, start=X0, **k), 1)
+            tc.append(t[0])
+            b, t = timed(lambda g=goal, k=kw: mem.plan(g, 2.0, start=X0, **k), 1)
+            tm.append(t[0])
+        d = np.abs(a.controls - b.controls).max() / (1 + np.abs(b.controls).max())
+        print(f"group {grp} ({', '.join(GROUPS[grp])}) seed {seed}: codegen=True"
+              f" {1e3 * np.median(tc):.1f} ms (first attempt {a.attempts[0].solver!r}, success"
+              f" {a.success}), in memory {1e3 * np.median(tm):.1f} ms, ratio"
+              f" {np.median(tm) / np.median(tc):.1f}x, controls rel. diff {d:.1e}")  # fmt: skip
+    return 0
 
 
 def families(robot, names, n: int, out: Path) -> int:
