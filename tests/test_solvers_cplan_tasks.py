@@ -8,10 +8,11 @@ one compile each). Per structure: ci_plan_p (through ctypes, the library codegen
 against the Python SQP under the same rule (stage 1, the steered reach SQP, verify.check) —
 the same success, the same controls to 1e-8 —, the C plan passing verify.check (the
 independent numpy oracle: dense grid, goals, distances, path rows), and codegen=True's plan
-against the in-memory one. The seeds were chosen so that each structure has plans that succeed
-and (where the family fails at all) one that fails; agreement over 200+ seeds per family, and
-where 1e-8 does not hold (the flat valleys of partial goals), is benchmarks/bench_cplan.py
---families. Then strict C99 and ASan/UBSan on a task build with bad parameter vectors."""
+against the in-memory one. The seeds were picked (from the first 12) so that each structure has
+two plans that succeed and, for A, C, D and F, one whose first attempt fails in both; agreement
+over 200 seeds per family, and where 1e-8 does not hold (the flat valleys of partial goals:
+objectives equal, controls to ~1e-6), is benchmarks/bench_cplan.py --families. Then strict C99
+and ASan/UBSan on a task build with bad parameter vectors."""
 
 from __future__ import annotations
 
