@@ -276,3 +276,22 @@ def test_the_axis_residual_of_stage_1_rules_out_the_reversed_axis(irb):
         val = f(q, qd, goal_params(target, DOF))
         across = [i for i, (name, _) in enumerate(lab) if name == "axis"]
         np.testing.assert_allclose(val[across], 0.0, atol=1e-12)  # blind to the reversal
+
+
+def test_the_full_pose_residual_of_stage_1_rules_out_a_half_turn(irb):
+    """A full pose with a tolerance (not the paper's goal, whose residual is eq. 12): the
+    vee rows vanish at R*·Rx(π) too; stage 1's residual does not (|R − R*|/√2 = 2 there)."""
+    q, qd = state(5)[0], np.zeros(DOF)  # at rest: the target's twist (zero) is met
+    T = numpy_fk(q)
+    flip = T[:3, :3] @ np.diag([1.0, -1.0, -1.0])  # a half turn about the tool x axis
+    for R, norm in ((T[:3, :3], 0.0), (flip, 2.0)):
+        target = ci.Target(T[:3, 3], R, position_tolerance=0.001, orientation_tolerance=0.01)
+        spec = goal_spec(target, DOF)
+        res = residual_fn(spec, irb)(q, qd, goal_params(target, DOF))
+        assert np.linalg.norm(res[:3]) == pytest.approx(0.0, abs=1e-12)  # the position
+        assert np.linalg.norm(res) == pytest.approx(norm, abs=1e-9)
+        exact = goal_spec(ci.Target(T[:3, 3], R), DOF)
+        f, lo, hi, lab = rows_fn(exact, irb)
+        val = f(q, qd, goal_params(ci.Target(T[:3, 3], R), DOF))
+        rot = [i for i, (name, _) in enumerate(lab) if name == "orientation"]
+        np.testing.assert_allclose(val[rot], 0.0, atol=1e-12)  # blind to the half turn

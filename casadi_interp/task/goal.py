@@ -137,13 +137,19 @@ class GoalSpec:
         exact = GoalSpec(self.kind, self.dof, self.tool_axis, self.linear, self.angular,
                          self.joint_velocity)  # fmt: skip
         rows, lo, hi, lab = exact.rows(robot, q, qd, gp)
-        if self.kind != "axis":
+        if self.kind not in ("axis", "full"):
             return rows[np.flatnonzero(lo == hi).tolist()]
-        # the axis as z − a (3 rows, zero only at z = a): e₁·z = e₂·z = 0 holds at the reversed
-        # axis z = −a too, where stage 1 ended on half the off-axis tools of a 5-joint arm
-        keep = [int(i) for i in np.flatnonzero(lo == hi) if lab[i][0] != "axis"]
-        z = ca.mtimes(robot.symbolic.fk_twist(q, qd)[0][:3, :3], ca.DM(self.tool_axis))
-        return ca.vertcat(rows[keep], z - gp[_A])
+        # the rotation rows vanish at a flipped goal too — e₁·z = e₂·z = 0 at the reversed axis
+        # z = −a (where stage 1 ended on half the off-axis tools of a 5-joint arm), vee(R*ᵀR)
+        # at a half turn from R* (where it ended on most tolerance and free-twist goals) — so
+        # the residual compares z − a, or (R − R*)/√2 (≈ the rotation angle when small)
+        name = "axis" if self.kind == "axis" else "orientation"
+        keep = [int(i) for i in np.flatnonzero(lo == hi) if lab[i][0] != name]
+        R = robot.symbolic.fk_twist(q, qd)[0][:3, :3]
+        if self.kind == "axis":
+            return ca.vertcat(rows[keep], ca.mtimes(R, ca.DM(self.tool_axis)) - gp[_A])
+        Rt = ca.reshape(gp[_R], 3, 3).T
+        return ca.vertcat(rows[keep], ca.vec(R - Rt) / np.sqrt(2))
 
 
 def goal_spec(target: Target | JointTarget, dof: int) -> GoalSpec:
