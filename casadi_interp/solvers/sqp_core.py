@@ -156,6 +156,14 @@ def solve(evaluate, x0, lo, hi, opts: Options | None = None) -> Result:
                 status, message = "line_search_failed", f"no ℓ1-merit decrease (μ = {mu:.3g})"
             record()
             break
+        if viol.max(initial=0.0) <= o.tol_feas and alpha * step <= o.tol_step * (
+                1 + float(np.max(np.abs(x)))):  # fmt: skip
+            # feasible, and the merit accepts only a step at rounding level: on redundant
+            # arms the search otherwise ran to max_iter at α ~ 1e-9 (7 joints: 100 iterations
+            # where the optimum was reached in 50)
+            status, message = "converged", "feasible; the accepted step is below tolerance"
+            record()
+            break
         if o.verbose:
             print(
                 f"{it:3d} f {f:.6e} viol {viol.max(initial=0):.1e} |d| {step:.1e}"
