@@ -7,6 +7,11 @@ separately, the speed-up over serial excluding start-up, and the overhead per ta
 idle tails). Checks that every mode's controls and statuses equal the serial ones bit for bit.
 
     python benchmarks/bench_batch.py --n 200          # writes results/bench_batch.{md,csv}
+    python benchmarks/bench_batch.py --n 10000 --modes dask --name bench_batch_10000
+
+``--modes``: any of serial, pool, dask (default all three; without serial the speed-up column
+is against nothing and says so). Every row also gives targets per second per core (excluding
+start-up) and the success rate.
 """
 
 from __future__ import annotations
@@ -34,29 +39,40 @@ def _same(a, b) -> int:
                for x, y in zip(a, b))  # fmt: skip
 
 
-def run(n: int, seed: int, workers: int, chunksize: int | None) -> list[dict]:
+def run(n: int, seed: int, workers: int, chunksize: int | None,
+        modes: tuple[str, ...] = ("serial", "pool", "dask")) -> list[dict]:  # fmt: skip
     robot = ci.load_robot("irb120")
     targets = [t for t, _, _ in witnessed_targets(robot, n, seed)]
     rows = []
-
-    t0 = time.perf_counter()
-    planner = ci.Planner(robot)
-    startup = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    ref = ci.plan_many(robot, targets, planner=planner, progress=False)
-    wall = time.perf_counter() - t0
-    rows.append(_row("serial", 1, startup, wall, ref, ref, n))
-
-    pool = batch.process_pool(workers)
-    try:
-        startup = batch.warm_up(pool, robot)
+    ref = None
+    if "serial" in modes:
         t0 = time.perf_counter()
-        got = ci.plan_many(robot, targets, executor=pool, chunksize=chunksize, progress=False)
+        planner = ci.Planner(robot)
+        startup = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        ref = ci.plan_many(robot, targets, planner=planner, progress=False)
         wall = time.perf_counter() - t0
-    finally:
-        pool.shutdown()
-    rows.append(_row(f"process pool ({workers})", workers, startup, wall, got, ref, n))
+        rows.append(_row("serial", 1, startup, wall, ref, ref, n))
+    if "pool" in modes:
+        pool = batch.process_pool(workers)
+        try:
+            startup = batch.warm_up(pool, robot)
+            t0 = time.perf_counter()
+            got = ci.plan_many(robot, targets, executor=pool, chunksize=chunksize,
+                               progress=False)  # fmt: skip
+            wall = time.perf_counter() - t0
+        finally:
+            pool.shutdown()
+        rows.append(_row(f"process pool ({workers})", workers, startup, wall, got, ref, n))
+    if "dask" in modes:
+        rows.append(_dask(robot, targets, workers, chunksize, ref, n))
+    base = rows[0]["wall_s"] if ref is not None else None
+    for r in rows:
+        r["speedup"] = base / r["wall_s"] if base else float("nan")
+    return rows
 
+
+def _dask(robot, targets, workers: int, chunksize: int | None, ref, n: int) -> dict:
     import distributed
 
     t0 = time.perf_counter()
@@ -70,11 +86,7 @@ def run(n: int, seed: int, workers: int, chunksize: int | None) -> list[dict]:
         t0 = time.perf_counter()
         got = ci.plan_many(robot, targets, executor=client, chunksize=chunksize, progress=False)
         wall = time.perf_counter() - t0
-    rows.append(_row(f"Dask LocalCluster ({workers})", workers, startup, wall, got, ref, n))
-    base = rows[0]["wall_s"]
-    for r in rows:
-        r["speedup"] = base / r["wall_s"]
-    return rows
+    return _row(f"Dask LocalCluster ({workers})", workers, startup, wall, got, ref, n)
 
 
 def _row(mode, w, startup, wall, got, ref, n) -> dict:
@@ -82,8 +94,9 @@ def _row(mode, w, startup, wall, got, ref, n) -> dict:
     over = (w * wall - plan_sum) / n * 1e3
     return {"mode": mode, "workers": w, "targets": n, "startup_s": startup, "wall_s": wall,
             "plan_time_sum_s": plan_sum, "overhead_ms_per_target": over,
+            "targets_per_s_per_core": n / wall / w,
             "solved": sum(r.success for r in got),
-            "differ_from_serial": _same(got, ref)}  # fmt: skip
+            "differ_from_serial": _same(got, ref) if ref is not None else "-"}  # fmt: skip
 
 
 def main(argv=None) -> int:
@@ -93,29 +106,37 @@ def main(argv=None) -> int:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--chunksize", type=int, default=None, help="default: plan_many's choice")
     ap.add_argument("--out", type=Path, default=HERE / "results")
+    ap.add_argument("--modes", default="serial,pool,dask", help="any of serial, pool, dask")
+    ap.add_argument("--name", default="bench_batch", help="output file stem")
     a = ap.parse_args(argv)
+    modes = tuple(m.strip() for m in a.modes.split(",") if m.strip())
+    bad = [m for m in modes if m not in ("serial", "pool", "dask")]
+    if bad or not modes:
+        ap.error(f"--modes: {bad or a.modes!r} not known; valid: serial, pool, dask")
     yard = yardstick.measure()
-    rows = run(a.n, a.seed, a.workers, a.chunksize)
+    rows = run(a.n, a.seed, a.workers, a.chunksize, modes)
     load = os.getloadavg() if hasattr(os, "getloadavg") else ("?",) * 3
     machine = (f"{platform.machine()}, {os.cpu_count()} logical CPUs, Python"
                f" {platform.python_version()}, load average at the end {load[0]:.2f}")  # fmt: skip
     md = [f"# bench_batch: {a.n} witnessed IRB-120 targets, T = 2 s, seed {a.seed}", "",
           f"Machine: {machine}. One run per mode; the serial run is the baseline.", "",
-          yardstick.line(yard) + " Per target (serial):"
+          yardstick.line(yard) + f" Per target ({rows[0]['mode']}, wall / targets):"
           f" {rows[0]['wall_s'] / a.n * 1e3:.1f} ms = {rows[0]['wall_s'] / a.n / yard:.3f} Y.",
           "",
           "| mode | start-up [s] | wall [s] | speed-up vs serial (excl. start-up) |"
-          " overhead / target [ms] | solved | differ from serial |",
-          "| --- | ---: | ---: | ---: | ---: | ---: | ---: |"]  # fmt: skip
+          " overhead / target [ms] | targets / s / core | solved | differ from serial |",
+          "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]  # fmt: skip
     for r in rows:
         md.append(f"| {r['mode']} | {r['startup_s']:.2f} | {r['wall_s']:.2f} |"
                   f" {r['speedup']:.2f}× | {r['overhead_ms_per_target']:.1f} |"
-                  f" {r['solved']}/{r['targets']} | {r['differ_from_serial']} |")  # fmt: skip
+                  f" {r['targets_per_s_per_core']:.1f} |"
+                  f" {r['solved']}/{r['targets']} ({100 * r['solved'] / r['targets']:.2f} %) |"
+                  f" {r['differ_from_serial']} |")  # fmt: skip
     text = "\n".join(md) + "\n"
     print(text)
     a.out.mkdir(parents=True, exist_ok=True)
-    (a.out / "bench_batch.md").write_text(text)
-    with open(a.out / "bench_batch.csv", "w", newline="") as f:
+    (a.out / f"{a.name}.md").write_text(text)
+    with open(a.out / f"{a.name}.csv", "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(rows[0]))
         w.writeheader()
         w.writerows(rows)
