@@ -21,6 +21,19 @@ def test_elastic_mode_on_an_infeasible_linearisation_does_not_crash():
     assert res.elastic_steps >= 1
     assert "elastic" in res.message and "infeasible" in res.message
     assert np.all(np.isfinite(res.x))
+    # max_elastic: a check that only asks whether a plan exists gives up at its first elastic
+    # step beyond the limit, before solving the elastic QP
+    quick = sqp_core.solve(evaluate, np.array([1.5]), np.array([2.0, -np.inf]),
+                           np.array([np.inf, 1.0]), sqp_core.Options(max_iter=20, max_elastic=0))
+    assert quick.status == res.status  # 0: never gives up
+    quick = sqp_core.solve(evaluate, np.array([1.5]), np.array([2.0, -np.inf]),
+                           np.array([np.inf, 1.0]), sqp_core.Options(max_iter=20, max_elastic=1))
+    assert quick.status == "line_search_failed"  # one elastic step allowed: as before
+    never = sqp_core.Options(max_iter=20, max_elastic=1)
+    never.max_elastic = -1  # any elastic step is one too many
+    quick = sqp_core.solve(evaluate, np.array([1.5]), np.array([2.0, -np.inf]),
+                           np.array([np.inf, 1.0]), never)
+    assert quick.status == "elastic_limit" and not quick.solved and "given up" in quick.message
 
 
 def test_equality_constrained_convex_qp_is_solved_to_its_closed_form():

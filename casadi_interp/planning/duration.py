@@ -173,6 +173,9 @@ FINE_MARGIN = 0.005
 #: the tightness check of duration="min": a fresh fixed-T plan at TIGHT·T* must fail
 TIGHT = 0.99
 CHECK_ITERATIONS = 40
+#: ... and gives up after this many elastic steps (an infeasible linearisation each: where the
+#: check failed on Table IV it ran its 40 iterations in elastic mode, 0.9 s on 24 intervals)
+CHECK_ELASTIC = 3
 
 
 def free_time_min(planner: SearchPlanner, case: Case, max_duration: float, t_start: float,
@@ -265,7 +268,8 @@ def _steered(planner: SearchPlanner, case: Case, best: Candidate, T: float,
     p = c.params(built)
     # a check, not the plan: 40 iterations (where it plans it converges in ~10–30; a failure
     # otherwise runs the SQP's 100 in elastic mode, ~1 s on 24 intervals)
-    rep = built.backend.solve(guess, p, max_iter=CHECK_ITERATIONS)  # type: ignore[call-arg]
+    rep = built.backend.solve(guess, p, max_iter=CHECK_ITERATIONS,
+                              max_elastic=CHECK_ELASTIC)  # type: ignore[call-arg]
     attempt = Attempt("reach/steered (minimum time)", s, Seed.IK, SQP)
     cand = candidate(planner.robot, built, attempt, c, p, rep)
     return cand if cand.check.ok else None

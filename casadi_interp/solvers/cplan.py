@@ -137,6 +137,8 @@ def _options(bes) -> list[str]:
     zero_tol = inspect.signature(daqp.solve).parameters["zero_tol"].default
     out.append(f"#define ZERO_TOL {_c(zero_tol)}")
     out.append(f"#define QP_PRIMAL_TOL {_c(sqp_core.QP_PRIMAL_TOL)}")
+    if o1.max_elastic or o2.max_elastic:
+        raise CodegenError("codegen --planner: sqp option max_elastic is not in the C planner")
     if o1.f_stall or o2.f_stall:
         raise CodegenError("codegen --planner: sqp option f_stall is not in the C planner")
     for tag, o in (("S1", o1), ("S2", o2)):

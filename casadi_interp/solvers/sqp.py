@@ -373,12 +373,17 @@ class SqpBackend:
             return float(r[:12] @ r[:12] + extra @ extra)
         return float(loss[0])
 
-    def solve(self, x0: np.ndarray, p: np.ndarray, max_iter: int | None = None) -> SolveReport:
-        """Solve from x0 with parameters p (``max_iter``: this call's iteration limit)."""
+    def solve(self, x0: np.ndarray, p: np.ndarray, max_iter: int | None = None,
+              max_elastic: int = 0) -> SolveReport:  # fmt: skip
+        """Solve from x0 with parameters p (``max_iter``: this call's iteration limit;
+        ``max_elastic``: give up after that many elastic steps, 0 = never)."""
         t0 = time.perf_counter()
         k, m = self.k, self.m
         ctx = self._ctx(p)
-        opts = self.opts if max_iter is None else dataclasses.replace(self.opts, max_iter=max_iter)
+        opts = self.opts
+        if max_iter is not None or max_elastic:
+            opts = dataclasses.replace(opts, max_iter=opts.max_iter if max_iter is None
+                                       else max_iter, max_elastic=max_elastic)  # fmt: skip
         paper = self.spec.formulation == "paper"
 
         def evaluate(x, jac=True, lam=None):

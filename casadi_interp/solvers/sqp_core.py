@@ -39,6 +39,9 @@ class Options:
     #: stop (converged) once feasible to 1e-8 when f fell by less than this fraction over the
     #: last 3 iterations (0 = off): the free-time SQP's crawl on a degenerate vertex
     f_stall: float = 0.0
+    #: give up (status "elastic_limit") after this many elastic steps (0 = never): a check that
+    #: only asks whether a plan exists need not run a hopeless solve to max_iter
+    max_elastic: int = 0
 
 
 @dataclass
@@ -121,6 +124,10 @@ def solve(evaluate, x0, lo, hi, opts: Options | None = None) -> Result:
             dphi = float(grad @ d) - mu * float(viol.sum())
         else:  # infeasible (or failed) linearisation: elastic mode on the screened rows
             elastic += 1
+            if o.max_elastic and elastic > o.max_elastic:
+                status, message = "elastic_limit", f"{o.max_elastic} elastic steps: given up"
+                record()
+                break
             d, lam_k, flag = _elastic_qp(H, grad, J[keep], blo[keep], bhi[keep], eq[keep],
                                          o.elastic_penalty)  # fmt: skip
             if flag not in (1, 2):
