@@ -21,8 +21,10 @@ def test_plot_joints_has_u_derivatives_and_torque_per_joint(result):
     rows, m = traj.order + 2, traj.dof
     axes = np.array(fig.axes).reshape(rows, m)
     ylabels = [a.get_ylabel() for a in axes[:, 0]]
-    assert ylabels[0].startswith("$u = q^{(4)}$") and "rad/s$^{4}$" in ylabels[0]
-    assert "[rad/s]" in ylabels[-3] and ylabels[-2] == "$q$ [rad]" and "N m" in ylabels[-1]
+    # plain text, no mathtext: "u = q⁽⁴⁾ [rad/s⁴]", "q‴ [rad/s³]", "q″", "q′", "q", "τ"
+    assert ylabels[0] == "u = q⁽⁴⁾ [rad/s⁴]" and ylabels[1] == "q‴ [rad/s³]"
+    assert ylabels[-3] == "q′ [rad/s]" and ylabels[-2] == "q [rad]" and ylabels[-1] == "τ [N m]"
+    assert not any("$" in a.get_ylabel() + a.get_title() for a in axes.ravel())
     assert all(a.get_xlabel() == "t [s]" for a in axes[-1])
     t = traj.dense_times(80, 200.0)
     for j in range(m):
@@ -74,3 +76,20 @@ def test_joint_limit_notes_hide_no_data(result):
     assert _overlapping(fig) == []
     dashed = [ln for ax in fig.axes for ln in ax.get_lines() if ln.get_linestyle() == "--"]
     assert len(dashed) >= 2
+
+
+def test_time_grid_on_every_row_tick_labels_on_the_bottom_row(result):
+    """Every axes spans [0, T]; the bottom row carries the time ticks, each row above draws the
+    same times as its grid (one collection, no tick artists)."""
+    fig = plots.plot_joints(result)
+    rows, m = result.trajectory.order + 2, result.trajectory.dof
+    axes = np.array(fig.axes).reshape(rows, m)
+    T = result.trajectory.duration
+    ticks = axes[-1, 0].get_xticks()
+    assert len(ticks) >= 3 and ticks[0] == 0.0 and ticks[-1] <= T
+    for ax in axes.ravel():
+        assert ax.get_xlim() == (0.0, T)
+    for ax in axes[:-1].ravel():
+        assert len(ax.get_xticks()) == 0
+        (grid,) = [c for c in ax.collections if c.get_gid() == "grid"]
+        np.testing.assert_allclose(sorted(s[0, 0] for s in grid.get_segments()), ticks)

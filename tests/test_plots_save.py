@@ -21,3 +21,71 @@ def test_save_figures_writes_three_pngs_atomically(result, tmp_path):
     for p in written:
         assert p.read_bytes()[:8] == PNG
     assert sorted(p.name for p in out.iterdir()) == sorted(plots.FIGURES)  # no temp files left
+
+
+def _decoded(data: bytes):
+    import io
+
+    import numpy as np
+    from PIL import Image
+
+    return np.asarray(Image.open(io.BytesIO(data)).convert("RGB"))
+
+
+def test_concurrent_figures_equal_the_serial_ones_and_are_not_blank(result):
+    """The forked renderer's joints.png is the serial one, pixel for pixel; every output is
+    there, decodes, and is not one flat colour."""
+    import numpy as np
+
+    serial = plots.figure_bytes(result, concurrent=False)
+    both = plots.figure_bytes(result, concurrent=True)
+    assert list(both) == [*plots.FIGURES, "motion.gif"] == list(serial)
+    for name in both:
+        img = _decoded(both[name])
+        np.testing.assert_array_equal(img, _decoded(serial[name]))
+        assert img.std() > 10, name
+
+
+@pytest.mark.parametrize("failure", ["raises", "crashes", "garbage", "no_fork"])
+def test_a_failing_forked_renderer_falls_back_to_drawing_here(result, tmp_path, monkeypatch,
+                                                               failure):  # fmt: skip
+    """Whatever goes wrong in the forked process (an exception, a hard exit, a garbled
+    message) or with fork itself, every figure is still drawn and written."""
+    import os
+
+    from casadi_interp.plots import save
+
+    def child(res, names, fd):
+        if failure == "raises":
+            raise RuntimeError("renderer broke")
+        if failure == "crashes":
+            os._exit(3)
+        os.write(fd, b"not a pickle")
+        return 0
+
+    def no_fork():
+        raise OSError("fork refused")
+
+    monkeypatch.setattr(save, "child_main", child)
+    if failure == "no_fork":
+        monkeypatch.setattr(save.os, "fork", no_fork)
+    drawn = []
+    real = save.render
+    monkeypatch.setattr(save, "render", lambda res, name: drawn.append(name) or real(res, name))
+    written = plots.save_figures(result, tmp_path)
+    assert [p.name for p in written] == list(plots.FIGURES)
+    for p in written:
+        assert p.read_bytes()[:8] == PNG
+    assert sorted(drawn) == sorted(plots.FIGURES)  # the forked share drawn here after all
+
+
+def test_a_forked_renderer_that_hangs_is_stopped(result, monkeypatch):
+    """No answer within the timeout: the child is killed, the figure drawn here."""
+    import time
+
+    from casadi_interp.plots import save
+
+    monkeypatch.setattr(save, "child_main", lambda res, names, fd: time.sleep(60) or 0)
+    monkeypatch.setattr(save, "FORK_TIMEOUT", 0.5)
+    out = plots.figure_bytes(result, animation=False)
+    assert all(out[n][:8] == PNG for n in plots.FIGURES)

@@ -7,6 +7,14 @@ from typing import Any, Literal
 LIMIT: dict[str, Any] = {"color": "tab:red", "ls": "--", "lw": 1.0}
 KNOT: dict[str, Any] = {"color": "0.45", "lw": 0.8, "alpha": 0.6, "ls": ":"}
 SPLICE: dict[str, Any] = {"color": "tab:orange", "lw": 1.2, "alpha": 0.9, "ls": "-."}
+GRID: dict[str, Any] = {"color": "#b0b0b0", "lw": 0.8, "alpha": 0.25}  # matplotlib's grid, faint
+
+_SUP = str.maketrans("0123456789()-", "⁰¹²³⁴⁵⁶⁷⁸⁹⁽⁾⁻")
+
+
+def sup(text: object) -> str:
+    """``text`` in Unicode superscripts ("(4)" → "⁽⁴⁾"): plain text, no mathtext to parse."""
+    return str(text).translate(_SUP)
 
 
 def new_figure(

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .canvas import KNOT, new_figure
+from .canvas import KNOT, new_figure, sup
 
 
 def _positive(v: np.ndarray, floor: float) -> np.ndarray:
@@ -15,8 +15,11 @@ def plot_cost(result, ax=None):
     """Per attempt, in order, divided and labelled: the objective the attempt minimises, its
     largest constraint violation, and the paper's loss (eq. 12) per solver iterate, log scale
     (for the paper formulation the objective is eq. 12 itself: its Fig. 3)."""
+    from matplotlib.ticker import FuncFormatter
+
     if ax is None:
-        fig = new_figure((7.2, 4.4))
+        fig = new_figure((7.2, 4.4), layout=None)  # constrained layout: a second draw pass
+        fig.subplots_adjust(left=0.11, right=0.98, bottom=0.25, top=0.93)  # room for the legend
         ax = fig.add_subplot()
     fig = ax.figure
     runs = [a for a in result.attempts if a.loss_history or a.objective_history]
@@ -63,4 +66,11 @@ def plot_cost(result, ax=None):
                  f" {len(runs)} solve(s), {result.solve_time:.2f} s in total",
                  fontsize=10)  # fmt: skip
     ax.grid(True, which="major", alpha=0.3)
+    if ax.get_yscale() == "log":  # decades as plain text (10⁻⁵): no mathtext to parse
+        ax.yaxis.set_major_formatter(FuncFormatter(_decade))
     return fig
+
+
+def _decade(v: float, _pos=None) -> str:
+    e = np.log10(v) if v > 0 else np.nan
+    return f"10{sup(int(round(e)))}" if np.isfinite(e) and abs(e - round(e)) < 1e-9 else ""

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .canvas import KNOT, LIMIT, SPLICE, new_figure
+from .canvas import GRID, KNOT, LIMIT, SPLICE, new_figure, sup
 
 
 def _units(kind: str) -> tuple[str, str]:
@@ -12,12 +12,13 @@ def _units(kind: str) -> tuple[str, str]:
 
 
 def _deriv_label(d: int, n: int, base: str) -> str:
-    """Axis label of the d-th derivative, e.g. "$\\ddot{q}$ [rad/s$^2$]"; d = n is the control."""
-    unit = base if d == 0 else f"{base}/s" if d == 1 else f"{base}/s$^{{{d}}}$"
-    sym = {0: "q", 1: r"\dot{q}", 2: r"\ddot{q}", 3: r"\dddot{q}"}.get(d, f"q^{{({d})}}")
+    """Axis label of the d-th derivative, e.g. "q″ [rad/s²]"; d = n is the control "u = q⁽ⁿ⁾"
+    (plain text: mathtext costs a parser per figure)."""
+    unit = base if d == 0 else f"{base}/s" if d == 1 else f"{base}/s{sup(d)}"
+    sym = {0: "q", 1: "q′", 2: "q″", 3: "q‴"}.get(d, f"q{sup(f'({d})')}")
     if d == n:
-        sym = f"u = q^{{({n})}}"
-    return f"${sym}$ [{unit}]"
+        sym = f"u = q{sup(f'({n})')}"
+    return f"{sym} [{unit}]"
 
 
 def _limit_lines(ax, lo: float, hi: float, data: np.ndarray) -> None:
@@ -60,14 +61,19 @@ def plot_joints(result, points_per_interval: int = 80):
     bounds = {0: (lim.q_min, lim.q_max), 1: (-lim.v_max, lim.v_max),
               2: (-lim.a_max, lim.a_max), 3: (-lim.j_max, lim.j_max)}  # fmt: skip
     rows = n + 2  # u, q^(n-1) … q, τ
-    from matplotlib.ticker import MaxNLocator
+    from matplotlib.ticker import FixedLocator, MaxNLocator, NullLocator
 
     W, H = 2.35 * m + 0.9, 1.45 * rows + 1.0
     # constrained layout costs seconds on ~40 axes: a fixed grid is laid out by hand
     fig = new_figure((W, H), layout=None)
     fig.subplots_adjust(left=0.75 / W, right=1 - 0.15 / W, bottom=0.85 / H, top=1 - 0.95 / H,
                         wspace=0.42, hspace=0.3)  # fmt: skip
-    axes = fig.subplots(rows, m, sharex=True, squeeze=False)
+    # x not shared: the inner rows get no x ticks at all (a tick is ~1 ms of artists), their
+    # time grid one collection at the bottom row's tick times
+    axes = fig.subplots(rows, m, squeeze=False)
+    T = traj.duration
+    xt = MaxNLocator(4).tick_values(0.0, T)
+    xt = xt[(xt >= -1e-9 * T) & (xt <= T * (1 + 1e-9))]
     knots = traj.knot_times
     # a spliced plan: its splice times drawn apart from the knots
     splices = np.asarray(getattr(traj, "splice_times", ()), float)
@@ -95,16 +101,23 @@ def plot_joints(result, points_per_interval: int = 80):
             else:
                 d, data = None, tau[:, j]
                 ax.plot(t, data, color="tab:green", lw=1.2)
-                label = rf"$\tau$ [{eff}]"
+                label = f"τ [{eff}]"
                 _limit_lines(ax, -lim.tau_max[j], lim.tau_max[j], data)
             if d is not None and d in bounds:
                 lo, hi = bounds[d][0][j], bounds[d][1][j]
                 _limit_lines(ax, lo, hi, data)
             ax.tick_params(labelsize=7)
             ax.yaxis.set_major_locator(MaxNLocator(4))
-            ax.xaxis.set_major_locator(MaxNLocator(4))
             ax.yaxis.get_offset_text().set_fontsize(7)
-            ax.grid(True, alpha=0.25)
+            ax.yaxis.grid(True, **GRID)
+            if r < rows - 1:
+                ax.xaxis.set_major_locator(NullLocator())
+                ax.vlines(xt, 0, 1, transform=ax.get_xaxis_transform(), gid="grid", zorder=0.5,
+                          **GRID)  # fmt: skip
+            else:
+                ax.xaxis.set_major_locator(FixedLocator(xt))
+                ax.xaxis.grid(True, **GRID)
+            ax.set_xlim(0, T)
             if j == 0:
                 ax.set_ylabel(label, fontsize=8)
             if r == 0:
@@ -113,7 +126,6 @@ def plot_joints(result, points_per_interval: int = 80):
                 ax.set_title(title, fontsize=8, pad=11)  # above the limit note
             if r == rows - 1:
                 ax.set_xlabel("t [s]", fontsize=8)
-            ax.set_xlim(0, traj.duration)
     from matplotlib.lines import Line2D
 
     handles = [Line2D([], [], color="tab:purple", lw=1.3), Line2D([], [], color="tab:blue"),
@@ -127,7 +139,7 @@ def plot_joints(result, points_per_interval: int = 80):
     fig.legend(handles, labels, loc="lower center", ncols=len(labels), fontsize=8,
                frameon=False)  # fmt: skip
     fig.suptitle(
-        f"{robot.name}: control u = q$^{{({n})}}$, its integrals and torque τ per joint"
+        f"{robot.name}: control u = q{sup(f'({n})')}, its integrals and torque τ per joint"
         f" (T = {traj.duration:g} s, {len(knots) - 1} intervals"
         + (f", spliced at t = {', '.join(f'{x:g}' for x in splices)} s)" if len(splices) else ")"),
         fontsize=10,
