@@ -17,6 +17,14 @@ def sup(text: object) -> str:
     return str(text).translate(_SUP)
 
 
+def load_matplotlib() -> None:
+    """Import what the figures draw with (Agg, mplot3d, PIL), e.g. before forking a renderer,
+    so that the forked process inherits it instead of importing it again."""
+    import matplotlib.backends.backend_agg  # noqa: F401
+    import matplotlib.figure  # noqa: F401
+    import mpl_toolkits.mplot3d  # noqa: F401
+
+
 def new_figure(
     figsize, layout: Literal["constrained", "compressed", "tight"] | None = "constrained"
 ):

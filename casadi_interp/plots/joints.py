@@ -107,7 +107,11 @@ def plot_joints(result, points_per_interval: int = 80):
                 lo, hi = bounds[d][0][j], bounds[d][1][j]
                 _limit_lines(ax, lo, hi, data)
             ax.tick_params(labelsize=7)
-            ax.yaxis.set_major_locator(MaxNLocator(4))
+            # the in-view ticks alone (a locator's extra ones are built as artists too)
+            lo_y, hi_y = ax.get_ylim()
+            yt = MaxNLocator(4).tick_values(lo_y, hi_y)
+            eps = 1e-9 * (hi_y - lo_y)
+            ax.yaxis.set_major_locator(FixedLocator(yt[(yt >= lo_y - eps) & (yt <= hi_y + eps)]))
             ax.yaxis.get_offset_text().set_fontsize(7)
             ax.yaxis.grid(True, **GRID)
             if r < rows - 1:

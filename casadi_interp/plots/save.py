@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from .._util import atomic_write
+from .canvas import load_matplotlib
 from .cost import plot_cost
 from .joints import plot_joints
 from .motion import motion_gif
@@ -51,6 +52,7 @@ def figure_bytes(result, animation: bool = True, concurrent: bool = True) -> dic
     :data:`FORK_TIMEOUT` s) is drawn here afterwards, so every figure is always returned."""
     names = [*FIGURES, *(["motion.gif"] if animation else [])]
     forked = [n for n in names if n in FORKED] if concurrent else []
+    load_matplotlib()  # once, here: the forked process inherits it
     child = _fork(result, forked) if forked else None
     out = {n: render(result, n) for n in names if child is None or n not in forked}
     if child is not None:
