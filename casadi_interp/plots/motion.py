@@ -17,7 +17,8 @@ def motion_gif(result, frames: int | None = None, dpi: int = 72) -> bytes:
 
     The still parts (axes, floor, base, the faint whole path, the target) are drawn once; each
     frame restores that background and draws only the arm, the trail and the title on it
-    (blitting), so a frame costs milliseconds, not a full 3-D redraw."""
+    (blitting), so a frame costs milliseconds, not a full 3-D redraw; the title says T once,
+    the time of the frame below it."""
     sc = Scene(result, 200)
     T = sc.traj.duration
     n = frames or int(np.clip(round(15 * T), 12, 60))
@@ -30,7 +31,9 @@ def motion_gif(result, frames: int | None = None, dpi: int = 72) -> bytes:
     (trail,) = ax.plot([], [], [], color=COLORS["path"], lw=2.2, zorder=4, animated=True)
     (arm,) = ax.plot([], [], [], "-o", color=COLORS["arm"], lw=3.0, ms=3.5, zorder=5,
                      animated=True)  # fmt: skip
-    title = fig.suptitle("", fontsize=10, animated=True)
+    # the still part of the title drawn once; per frame only the few glyphs of the time
+    fig.suptitle(f"{sc.robot.name}: the plan of T = {T:g} s", fontsize=10)
+    clock = fig.text(0.5, 0.935, "", ha="center", va="top", fontsize=10, animated=True)
     canvas = fig.canvas
     canvas.draw()  # the still parts (animated artists are left out), and the 3-D projection
     background = canvas.copy_from_bbox(fig.bbox)
@@ -39,11 +42,11 @@ def motion_gif(result, frames: int | None = None, dpi: int = 72) -> bytes:
         k = int(np.searchsorted(sc.t, ti, side="right"))
         trail.set_data_3d(*sc.path[:k].T)
         arm.set_data_3d(*sc.arm(ti))
-        title.set_text(f"{sc.robot.name}: t = {ti:.2f} s of T = {T:g} s")
+        clock.set_text(f"t = {ti:.2f} s")
         canvas.restore_region(background)
         ax.draw_artist(trail)
         ax.draw_artist(arm)
-        fig.draw_artist(title)
+        fig.draw_artist(clock)
         images.append(np.asarray(canvas.buffer_rgba())[..., :3].copy())
     fps = n / max(T, 1e-9) if T <= 4 else n / 4
     frames_p = _paletted(images)
