@@ -27,14 +27,15 @@ TARGETS = {"paper job": 2.0, "figures + motion.gif": 1.0}  # [s], issue 20
 
 
 def _wall(argv: list[str], n: int) -> list[float]:
-    """Wall times [s] of ``n`` fresh runs of ``argv`` (this checkout first on the path)."""
+    """Wall times [s] of ``n`` fresh runs of ``argv`` (this checkout first on the path; run
+    from the root, as ``python -c`` puts the working folder before PYTHONPATH)."""
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     out = []
     for _ in range(n):
         with tempfile.TemporaryDirectory() as d:
             args = [a.replace("{out}", str(Path(d) / "out")) for a in argv]
             t = time.perf_counter()
-            subprocess.run(args, env=env, check=True, capture_output=True)
+            subprocess.run(args, env=env, cwd=ROOT, check=True, capture_output=True)
             out.append(time.perf_counter() - t)
     return out
 

@@ -32,13 +32,34 @@ def _decoded(data: bytes):
     return np.asarray(Image.open(io.BytesIO(data)).convert("RGB"))
 
 
-def test_concurrent_figures_equal_the_serial_ones_and_are_not_blank(result):
+@pytest.fixture
+def forking(monkeypatch):
+    """Fork even in a test worker (pytest-xdist runs threads beside the tests)."""
+    import os
+
+    from casadi_interp.plots import save
+
+    forks = []
+    real = os.fork
+
+    def fork():
+        forks.append(1)
+        return real()
+
+    monkeypatch.setattr(save, "may_fork", lambda: True)
+    monkeypatch.setattr(save.os, "fork", fork)
+    return forks
+
+
+def test_concurrent_figures_equal_the_serial_ones_and_are_not_blank(result, forking):
     """The forked renderer's joints.png is the serial one, pixel for pixel; every output is
     there, decodes, and is not one flat colour."""
     import numpy as np
 
     serial = plots.figure_bytes(result, concurrent=False)
+    assert forking == []
     both = plots.figure_bytes(result, concurrent=True)
+    assert forking == [1]  # the forked path ran (it falls back silently)
     assert list(both) == [*plots.FIGURES, "motion.gif"] == list(serial)
     for name in both:
         img = _decoded(both[name])
@@ -48,7 +69,7 @@ def test_concurrent_figures_equal_the_serial_ones_and_are_not_blank(result):
 
 @pytest.mark.parametrize("failure", ["raises", "crashes", "garbage", "no_fork"])
 def test_a_failing_forked_renderer_falls_back_to_drawing_here(result, tmp_path, monkeypatch,
-                                                               failure):  # fmt: skip
+                                                               forking, failure):  # fmt: skip
     """Whatever goes wrong in the forked process (an exception, a hard exit, a garbled
     message) or with fork itself, every figure is still drawn and written."""
     import os
@@ -79,7 +100,7 @@ def test_a_failing_forked_renderer_falls_back_to_drawing_here(result, tmp_path, 
     assert sorted(drawn) == sorted(plots.FIGURES)  # the forked share drawn here after all
 
 
-def test_a_forked_renderer_that_hangs_is_stopped(result, monkeypatch):
+def test_a_forked_renderer_that_hangs_is_stopped(result, monkeypatch, forking):
     """No answer within the timeout: the child is killed, the figure drawn here."""
     import time
 
@@ -88,4 +109,27 @@ def test_a_forked_renderer_that_hangs_is_stopped(result, monkeypatch):
     monkeypatch.setattr(save, "child_main", lambda res, names, fd: time.sleep(60) or 0)
     monkeypatch.setattr(save, "FORK_TIMEOUT", 0.5)
     out = plots.figure_bytes(result, animation=False)
+    assert forking == [1]
+    assert all(out[n][:8] == PNG for n in plots.FIGURES)
+
+
+def test_no_fork_beside_other_threads(result, monkeypatch):
+    """A process running other threads is never forked (a held lock would hang the child)."""
+    import threading
+
+    from casadi_interp.plots import save
+
+    def fork():
+        raise AssertionError("forked beside another thread")
+
+    monkeypatch.setattr(save.os, "fork", fork)
+    stop = threading.Event()
+    other = threading.Thread(target=stop.wait)
+    other.start()
+    try:
+        assert not save.may_fork()
+        out = plots.figure_bytes(result, animation=False)
+    finally:
+        stop.set()
+        other.join()
     assert all(out[n][:8] == PNG for n in plots.FIGURES)

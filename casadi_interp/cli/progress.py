@@ -58,6 +58,7 @@ class Progress(logging.Handler):
 
     def __exit__(self, *exc):
         self.timer.cancel()
+        self.timer.join()  # gone before the figures: their renderer forks a one-thread process
         self.logger.removeHandler(self)
         self.logger.setLevel(self._old_level)
 

@@ -10,6 +10,7 @@ import pickle
 import selectors
 import signal
 import sys
+import threading
 import time
 import warnings
 from collections.abc import Callable
@@ -64,10 +65,17 @@ def figure_bytes(result, animation: bool = True, concurrent: bool = True) -> dic
     return {n: out[n] for n in names}
 
 
+def may_fork() -> bool:
+    """Linux (macOS frameworks are not fork-safe, Windows has no fork) and one thread alone: a
+    lock another thread holds at the fork would stay held in the child forever."""
+    return sys.platform.startswith("linux") and hasattr(os, "fork") and (
+        threading.active_count() == 1)
+
+
 def _fork(result, names: list[str]) -> tuple[int, int] | None:
-    """(pid, read end of a pipe) of a child drawing ``names``, or None where fork is not
-    available (not Linux: macOS frameworks are not fork-safe; Windows has no fork) or fails."""
-    if not sys.platform.startswith("linux") or not hasattr(os, "fork"):
+    """(pid, read end of a pipe) of a child drawing ``names``, or None where :func:`may_fork`
+    says no or the fork fails."""
+    if not may_fork():
         return None
     try:
         r, w = os.pipe()
