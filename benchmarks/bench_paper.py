@@ -68,9 +68,11 @@ def main(argv: list[str] | None = None) -> int:
              f"{ci.__version__}, python {sys.version.split()[0]}", "",
              "| what | n | median [ms] | worst [ms] | / baseline | note |",
              "| --- | --- | --- | --- | --- | --- |"]  # fmt: skip
-    imp = _wall([py, "-c", "import casadi_interp"], a.jobs)
-    bare = _wall([*cli, "paper", "--out", "{out}", "--no-figures"], a.jobs)
-    job = _wall([*cli, "paper", "--out", "{out}"], a.jobs)
+    imp, bare, job = [], [], []  # interleaved: the machine's load drifts between runs
+    for _ in range(a.jobs):
+        imp += _wall([py, "-c", "import casadi_interp"], 1)
+        bare += _wall([*cli, "paper", "--out", "{out}", "--no-figures"], 1)
+        job += _wall([*cli, "paper", "--out", "{out}"], 1)
     lines += [_row("`python -c 'import casadi_interp'` (fresh process)", imp),
               _row("`paper --out DIR --no-figures` (baseline)", bare),
               _row("`paper --out DIR` (all 7 files)", job, statistics.median(bare),
@@ -81,8 +83,10 @@ def main(argv: list[str] | None = None) -> int:
     per = {}
     for name in (*save.FIGURES, "motion.gif"):
         per[name] = _timed(lambda n=name: save.render(res, n), a.repeat)
-    serial = _timed(lambda: save.figure_bytes(res, concurrent=False), a.repeat)
-    conc = _timed(lambda: save.figure_bytes(res, concurrent=True), a.repeat)
+    serial, conc = [], []
+    for _ in range(a.repeat):
+        serial += _timed(lambda: save.figure_bytes(res, concurrent=False), 1)
+        conc += _timed(lambda: save.figure_bytes(res, concurrent=True), 1)
     base = statistics.median(serial)
     lines += [_row(f"render {n} (in process, warm)", ts) for n, ts in per.items()]
     lines += [_row("figure_bytes, serial (baseline)", serial),
