@@ -65,3 +65,19 @@ def test_plot_cost_divides_and_labels_attempts_in_order(make_random_robot):
     assert [d.get_xdata()[0] for d in dividers] == [2.5]
     texts = [t.get_text() for t in ax.texts]
     assert "failed" in texts[0] and "won" in texts[1]
+
+
+def test_every_attempt_label_and_the_legend_lie_inside_the_figure(result):
+    """A fixed layout (no constrained layout): the attempt labels, the legend and the axis
+    labels still end inside the figure."""
+    fig = plots.plot_cost(result)
+    (ax,) = fig.axes
+    fig.canvas.draw()
+    r = fig.canvas.get_renderer()
+    W, H = fig.bbox.width, fig.bbox.height
+    boxes = [t.get_window_extent(r) for t in ax.texts]
+    boxes += [ax.get_legend().get_window_extent(r), ax.xaxis.label.get_window_extent(r),
+              ax.yaxis.label.get_window_extent(r)]  # fmt: skip
+    for b in boxes:
+        assert b.x0 >= 0 and b.y0 >= 0 and b.x1 <= W and b.y1 <= H, b
+    assert all("$" not in t.get_text() for t in ax.get_yticklabels())  # plain-text decades

@@ -17,11 +17,13 @@ def plot_cost(result, ax=None):
     (for the paper formulation the objective is eq. 12 itself: its Fig. 3)."""
     from matplotlib.ticker import FuncFormatter
 
+    own = ax is None
     if ax is None:
         fig = new_figure((7.2, 4.4), layout=None)  # constrained layout: a second draw pass
-        fig.subplots_adjust(left=0.11, right=0.98, bottom=0.25, top=0.93)  # room for the legend
+        fig.subplots_adjust(left=0.11, right=0.98, bottom=0.22, top=0.93)  # room for the legend
         ax = fig.add_subplot()
     fig = ax.figure
+    note = None
     runs = [a for a in result.attempts if a.loss_history or a.objective_history]
     every = np.concatenate([np.r_[a.loss_history, a.objective_history, a.violation_history]
                             for a in runs]) if runs else np.zeros(0)  # fmt: skip
@@ -48,7 +50,7 @@ def plot_cost(result, ax=None):
         if i:
             ax.axvline(start - 0.5, **KNOT)
         verdict = "won" if a.name == result.winner else ("passed" if a.success else "failed")
-        ax.annotate(f"{a.name}\n{a.iterations} it., {verdict}", (start, 0.0),
+        note = ax.annotate(f"{a.name}\n{a.iterations} it., {verdict}", (start, 0.0),
                     xycoords=("data", "axes fraction"), xytext=(3, 3),
                     textcoords="offset points", va="bottom", fontsize=7,
                     color="0.25")  # fmt: skip
@@ -66,9 +68,23 @@ def plot_cost(result, ax=None):
                  f" {len(runs)} solve(s), {result.solve_time:.2f} s in total",
                  fontsize=10)  # fmt: skip
     ax.grid(True, which="major", alpha=0.3)
+    if own and note is not None:
+        _fit_last_note(fig, ax, note)
     if ax.get_yscale() == "log":  # decades as plain text (10⁻⁵): no mathtext to parse
         ax.yaxis.set_major_formatter(FuncFormatter(_decade))
     return fig
+
+
+def _fit_last_note(fig, ax, note) -> None:
+    """Narrow the axes so that the last attempt's label (at its start, 3 pt right) ends inside
+    the figure: one text measured, not the whole figure laid out."""
+    width = note.get_window_extent(fig.canvas.get_renderer()).width / fig.bbox.width
+    x0, x1 = ax.get_xlim()
+    frac = (note.xy[0] - x0) / (x1 - x0)
+    pos = ax.get_position()
+    room = 0.99 - 3 / 72 * fig.dpi / fig.bbox.width - width - pos.x0
+    if frac > 0 and pos.x0 + (pos.x1 - pos.x0) * frac > pos.x0 + room:
+        fig.subplots_adjust(right=max(pos.x0 + room / frac, 0.5))
 
 
 def _decade(v: float, _pos=None) -> str:
