@@ -67,10 +67,12 @@ def test_plot_cost_divides_and_labels_attempts_in_order(make_random_robot):
     assert "failed" in texts[0] and "won" in texts[1]
 
 
-def test_every_attempt_label_and_the_legend_lie_inside_the_figure(result):
+def test_every_attempt_label_and_the_legend_lie_inside_the_figure():
     """A fixed layout (no constrained layout): the attempt labels, the legend and the axis
-    labels still end inside the figure."""
-    fig = plots.plot_cost(result)
+    labels still end inside the figure (the paper plan: its last attempt, one iterate long, is
+    labelled at the right edge)."""
+    res = ci.Planner(ci.load_robot("irb120"), history=True).plan(ci.paper_target(), 2.0)
+    fig = plots.plot_cost(res)
     (ax,) = fig.axes
     fig.canvas.draw()
     r = fig.canvas.get_renderer()
