@@ -133,3 +133,29 @@ def test_no_fork_beside_other_threads(result, monkeypatch):
         stop.set()
         other.join()
     assert all(out[n][:8] == PNG for n in plots.FIGURES)
+
+
+def test_the_collector_is_paused_only_while_drawing(result, monkeypatch):
+    """figure_bytes leaves the cyclic garbage collector as it found it, even on an error."""
+    import gc
+
+    from casadi_interp.plots import save
+
+    assert gc.isenabled()
+    plots.figure_bytes(result, animation=False, concurrent=False)
+    assert gc.isenabled()
+    gc.disable()
+    try:
+        plots.figure_bytes(result, animation=False, concurrent=False)
+        assert not gc.isenabled()
+    finally:
+        gc.enable()
+
+    def broken(res, name):
+        assert not gc.isenabled()
+        raise RuntimeError("drawing failed")
+
+    monkeypatch.setattr(save, "render", broken)
+    with pytest.raises(RuntimeError, match="drawing failed"):
+        plots.figure_bytes(result, concurrent=False)
+    assert gc.isenabled()

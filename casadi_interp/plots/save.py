@@ -3,6 +3,7 @@ Linux the joints figure is drawn in a forked process while this one draws the ot
 
 from __future__ import annotations
 
+import gc
 import io
 import logging
 import os
@@ -54,14 +55,23 @@ def figure_bytes(result, animation: bool = True, concurrent: bool = True) -> dic
     names = [*FIGURES, *(["motion.gif"] if animation else [])]
     forked = [n for n in names if n in FORKED] if concurrent else []
     load_matplotlib()  # once, here: the forked process inherits it
-    child = _fork(result, forked) if forked else None
-    out = {n: render(result, n) for n in names if child is None or n not in forked}
-    if child is not None:
-        got = _collect(*child)
-        missing = [n for n in forked if not isinstance(got.get(n), bytes)]
-        if missing:
-            log.debug("the forked renderer delivered no %s: drawing it here", ", ".join(missing))
-        out.update({n: got[n] if n not in missing else render(result, n) for n in forked})
+    # matplotlib makes ~10⁵ small objects a figure, so the cyclic collector keeps walking the
+    # whole heap (~10 % of the time): paused while drawing, the garbage collected afterwards
+    paused = gc.isenabled()
+    gc.disable()
+    try:
+        child = _fork(result, forked) if forked else None
+        out = {n: render(result, n) for n in names if child is None or n not in forked}
+        if child is not None:
+            got = _collect(*child)
+            missing = [n for n in forked if not isinstance(got.get(n), bytes)]
+            if missing:
+                log.debug("the forked renderer delivered no %s: drawing it here",
+                          ", ".join(missing))  # fmt: skip
+            out.update({n: got[n] if n not in missing else render(result, n) for n in forked})
+    finally:
+        if paused:
+            gc.enable()
     return {n: out[n] for n in names}
 
 
