@@ -159,3 +159,14 @@ def test_the_collector_is_paused_only_while_drawing(result, monkeypatch):
     with pytest.raises(RuntimeError, match="drawing failed"):
         plots.figure_bytes(result, concurrent=False)
     assert gc.isenabled()
+
+
+def test_no_fork_on_a_single_core(monkeypatch):
+    """One usable core: the figures are drawn serially (a fork would only add work)."""
+    from casadi_interp.plots import save
+
+    monkeypatch.setattr(save.os, "sched_getaffinity", lambda pid: {0})
+    assert not save.may_fork()
+    monkeypatch.setattr(save.os, "sched_getaffinity", lambda pid: {0, 1})
+    linux = save.sys.platform.startswith("linux")
+    assert save.may_fork() == (linux and save.threading.active_count() == 1)

@@ -76,10 +76,12 @@ def figure_bytes(result, animation: bool = True, concurrent: bool = True) -> dic
 
 
 def may_fork() -> bool:
-    """Linux (macOS frameworks are not fork-safe, Windows has no fork) and one thread alone: a
-    lock another thread holds at the fork would stay held in the child forever."""
-    return sys.platform.startswith("linux") and hasattr(os, "fork") and (
-        threading.active_count() == 1)
+    """Linux (macOS frameworks are not fork-safe, Windows has no fork), at least two usable
+    cores (on one the fork is pure overhead) and one thread alone: a lock another thread holds
+    at the fork would stay held in the child forever."""
+    if not (sys.platform.startswith("linux") and hasattr(os, "fork")):
+        return False
+    return len(os.sched_getaffinity(0)) >= 2 and threading.active_count() == 1
 
 
 def _fork(result, names: list[str]) -> tuple[int, int] | None:
