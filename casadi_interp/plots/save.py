@@ -43,7 +43,9 @@ def render(result, name: str) -> bytes:
     if name == "motion.gif":
         return motion_gif(result)
     buf = io.BytesIO()
-    _PLOTTERS[name](result).savefig(buf, format="png", dpi=_DPI)
+    # zlib level 3, not 6: joints.png encodes ~60 ms faster and is ~5 % larger
+    _PLOTTERS[name](result).savefig(buf, format="png", dpi=_DPI,
+                                    pil_kwargs={"compress_level": 3})  # fmt: skip
     return buf.getvalue()
 
 
