@@ -26,8 +26,9 @@ import bench_common as bc  # noqa: E402
 ci = bc.ci
 RADII = {"link1": 0.07, "link2": 0.06, "link3": 0.06, "link4": 0.05, "link5": 0.05,
          "link6": 0.03}  # fmt: skip
-#: SciPy's SLSQP on the torque objective's dense Jacobians takes minutes per plan
-SKIP = {("slsqp", "torque smoothness"), ("slsqp", "minimum time"), ("sqp-gn", "minimum time")}
+#: SciPy's SLSQP on the torque objective's dense Jacobians takes minutes per plan (minimum
+#: time on sqp-gn and slsqp runs: the SQP searches T*, the engine plans there)
+SKIP = {("slsqp", "torque smoothness")}
 
 
 def families(robot):
