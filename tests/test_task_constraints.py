@@ -16,10 +16,11 @@ from casadi_interp.check.paths import PathViolation
 from casadi_interp.cli import main
 from casadi_interp.errors import ModelError
 from casadi_interp.nlp.problem import Problem
-from casadi_interp.planning.attempt import Case, compiled_candidate
+from casadi_interp.planning.attempt import Case
 from casadi_interp.planning.diagnose import explain
 from casadi_interp.planning.inputs import make_case
 from casadi_interp.problem_file.load import load_problem
+from casadi_interp.solvers import native
 
 from .oracles import UR5, PinIRB120, pin_dh, tr
 
@@ -212,7 +213,7 @@ def test_one_built_problem_serves_every_tolerance_and_kinds_key_the_cache():
     names = [lab for lab in prob.constraint_names if lab[0].startswith("line_path[0]")]
     assert prob.lbg.size == g.numel() == len(prob.constraint_names)
     assert len(names) == prob.point_times.size  # one tube row per constraint point
-    assert compiled_candidate(robot, None, a) is None  # the C planner does not take them
+    assert native.supported(a.spec) and native.supported(d.spec)  # the C planner takes them
 
 
 def planner_case(planner, tgt, cons) -> Case:
