@@ -9,8 +9,9 @@ With ``solver="auto"`` (the default):
    minimum-jerk initial guess of the reach NLP, solved by the dense SQP;
 2. "reach/dense" (sqp): ~3× the constraint points, from the best answer so far (only when it
    reached the target: more points only tighten limits between the old ones);
-3. "reach/paper-seeded" (ipopt): Ipopt from the same seed, where the SQP failed;
-4. "reach/ik-seeded" (sqp, then ipopt): the nearest IK branches as seeds (the last resort).
+3. "reach/ik-seeded" (sqp): the nearest IK branches as seeds;
+4. "reach/paper-seeded/ipopt", "reach/ik-seeded/ipopt": Ipopt from those seeds, where the
+   SQP failed (the last resort).
 
 A named solver runs the same sequence with that back-end alone (stage 1 still on the SQP).
 The "paper" formulation is one attempt: the paper's problem as posed, from a perturbed guess.
@@ -126,12 +127,12 @@ class Planner(Seeders):
         dense = dataclasses.replace(s, constraint_points=max(3 * s.constraint_points, dense_min))
         fallback = self.solver == AUTO and primary != "ipopt"
         out = [Attempt("reach/paper-seeded", s, Seed.PAPER, primary),
-               Attempt("reach/dense", dense, Seed.PREVIOUS, primary)]  # fmt: skip
-        if fallback:
-            out.append(Attempt("reach/paper-seeded/ipopt", s, Seed.PAPER, "ipopt"))
-        out.append(Attempt("reach/ik-seeded", dense, Seed.IK, primary))
-        if fallback:
-            out.append(Attempt("reach/ik-seeded/ipopt", dense, Seed.IK, "ipopt"))
+               Attempt("reach/dense", dense, Seed.PREVIOUS, primary),
+               Attempt("reach/ik-seeded", dense, Seed.IK, primary)]  # fmt: skip
+        if fallback:  # Ipopt last: of 180 witnessed and tight plans it ran 3 times and won
+            # once, each ~1 s, where the IK-seeded SQP then planned in one iteration
+            out += [Attempt("reach/paper-seeded/ipopt", s, Seed.PAPER, "ipopt"),
+                    Attempt("reach/ik-seeded/ipopt", dense, Seed.IK, "ipopt")]  # fmt: skip
         return tuple(out)
 
     def _run(self, attempt: Attempt, case: Case, guesses: list[np.ndarray]) -> Candidate:
