@@ -208,14 +208,6 @@ def paired(rows: list[dict], rname: str) -> list[str]:
 
 
 # ---- part 2: the cost of the dense check ------------------------------------------------------
-def timed_repeats(fn, repeats: int) -> list[float]:
-    fn()
-    out = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        out.append(time.perf_counter() - t0)
-    return out
 
 
 def check_cost(repeats: int) -> list[dict]:
@@ -226,10 +218,10 @@ def check_cost(repeats: int) -> list[dict]:
     Q = traj.sample(t)[:, 0, :]
     rows = []
     for name, obs in (("floor + self", []), ("floor + self + box, sphere, capsule", OBSTACLES)):
-        new = timed_repeats(lambda o=obs: col.check(robot, model, Q, t, o, True, True, 0.01),
-                            repeats)  # fmt: skip
-        old = timed_repeats(lambda o=obs: col.min_clearance(robot, model, o, Q, True, True),
-                            repeats)  # fmt: skip
+        new = bc.repeat_times(lambda o=obs: col.check(robot, model, Q, t, o, True, True, 0.01),
+                              repeats, warm=True)  # fmt: skip
+        old = bc.repeat_times(lambda o=obs: col.min_clearance(robot, model, o, Q, True, True),
+                              repeats, warm=True)  # fmt: skip
         rows.append({"case": name, "samples": len(t), "repeats": repeats,
                      "check_median_ms": 1e3 * statistics.median(new),
                      "check_worst_ms": 1e3 * max(new),

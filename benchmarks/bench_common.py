@@ -198,6 +198,13 @@ def timed(fn, *a, **kw):
     return r, time.perf_counter() - t0
 
 
+def repeat_times(fn, n: int, warm: bool = False) -> list[float]:
+    """Wall times [s] of ``n`` calls of ``fn()`` (after one untimed call with ``warm``)."""
+    if warm:
+        fn()
+    return [timed(fn)[1] for _ in range(n)]
+
+
 def stats(times) -> dict:
     """median / p95 / max [s] and the count of finite times."""
     x = [t for t in times if t is not None and math.isfinite(t)]

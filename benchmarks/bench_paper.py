@@ -18,6 +18,9 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "benchmarks"))
+
+import bench_common as bc  # noqa: E402
 
 import casadi_interp as ci  # noqa: E402
 from casadi_interp.planning.planner import Planner  # noqa: E402
@@ -40,13 +43,6 @@ def _wall(argv: list[str], n: int) -> list[float]:
     return out
 
 
-def _timed(fn, n: int) -> list[float]:
-    out = []
-    for _ in range(n):
-        t = time.perf_counter()
-        fn()
-        out.append(time.perf_counter() - t)
-    return out
 
 
 def _row(what: str, ts: list[float], base: float | None = None, note: str = "") -> str:
@@ -82,11 +78,11 @@ def main(argv: list[str] | None = None) -> int:
     save.render(res, "cost.png")  # matplotlib imported and fonts loaded: warm from here on
     per = {}
     for name in (*save.FIGURES, "motion.gif"):
-        per[name] = _timed(lambda n=name: save.render(res, n), a.repeat)
+        per[name] = bc.repeat_times(lambda n=name: save.render(res, n), a.repeat)
     serial, conc = [], []
     for _ in range(a.repeat):
-        serial += _timed(lambda: save.figure_bytes(res, concurrent=False), 1)
-        conc += _timed(lambda: save.figure_bytes(res, concurrent=True), 1)
+        serial += bc.repeat_times(lambda: save.figure_bytes(res, concurrent=False), 1)
+        conc += bc.repeat_times(lambda: save.figure_bytes(res, concurrent=True), 1)
     base = statistics.median(serial)
     lines += [_row(f"render {n} (in process, warm)", ts) for n, ts in per.items()]
     lines += [_row("figure_bytes, serial (baseline)", serial),

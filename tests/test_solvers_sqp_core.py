@@ -21,19 +21,15 @@ def test_elastic_mode_on_an_infeasible_linearisation_does_not_crash():
     assert res.elastic_steps >= 1
     assert "elastic" in res.message and "infeasible" in res.message
     assert np.all(np.isfinite(res.x))
-    # max_elastic: a check that only asks whether a plan exists gives up at its first elastic
-    # step beyond the limit, before solving the elastic QP
-    quick = sqp_core.solve(evaluate, np.array([1.5]), np.array([2.0, -np.inf]),
-                           np.array([np.inf, 1.0]), sqp_core.Options(max_iter=20, max_elastic=0))
-    assert quick.status == res.status  # 0: never gives up
-    quick = sqp_core.solve(evaluate, np.array([1.5]), np.array([2.0, -np.inf]),
-                           np.array([np.inf, 1.0]), sqp_core.Options(max_iter=20, max_elastic=1))
-    assert quick.status == "line_search_failed"  # one elastic step allowed: as before
-    never = sqp_core.Options(max_iter=20, max_elastic=1)
-    never.max_elastic = -1  # any elastic step is one too many
-    quick = sqp_core.solve(evaluate, np.array([1.5]), np.array([2.0, -np.inf]),
-                           np.array([np.inf, 1.0]), never)
+    # max_elastic: a check that only asks whether a plan exists gives up at the first elastic
+    # step beyond the limit; from x = 3 the elastic steps go on to max_iter otherwise
+    lo, hi = np.array([2.0, -np.inf]), np.array([np.inf, 1.0])
+    long = sqp_core.solve(evaluate, np.array([3.0]), lo, hi, sqp_core.Options(max_iter=20))
+    assert long.status == "elastic_max_iter" and long.elastic_steps > 10
+    quick = sqp_core.solve(evaluate, np.array([3.0]), lo, hi,
+                           sqp_core.Options(max_iter=20, max_elastic=1))
     assert quick.status == "elastic_limit" and not quick.solved and "given up" in quick.message
+    assert quick.elastic_steps == 2 and quick.iterations <= 3
 
 
 def test_equality_constrained_convex_qp_is_solved_to_its_closed_form():

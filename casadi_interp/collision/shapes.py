@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -139,16 +138,8 @@ Obstacle = Plane | Sphere | Box | Capsule
 
 
 def workspace_of(result: Any) -> tuple[tuple, bool | Plane, dict[str, float] | None]:
-    """(obstacles, floor, radii) the plan was made with: its ``workspace`` (also in a saved
-    result), else its final attempt's task (``extras["final_spec"]``); none when absent."""
-    ws = getattr(result, "workspace", None)
-    if ws:
-        return (tuple(ws.get("obstacles", ())), bool(ws.get("floor", False)),
-                dict(ws["radii"]) if ws.get("radii") else None)  # fmt: skip
-    spec = dict(getattr(result, "extras", {}) or {}).get("final_spec")
-    task = spec.get("task") if isinstance(spec, Mapping) else None
-    coll = getattr(task, "collision", None)
-    if coll is None:
-        return (), False, None
-    radii = dict(getattr(coll, "radii", ()) or ()) or None
-    return tuple(getattr(coll, "obstacles", ())), getattr(coll, "floor", False), radii
+    """(obstacles, floor, radii) the plan was made with, from its ``workspace`` (kept in a
+    saved result too); none when it has none."""
+    ws = getattr(result, "workspace", None) or {}
+    return (tuple(ws.get("obstacles", ())), bool(ws.get("floor", False)),
+            dict(ws["radii"]) if ws.get("radii") else None)  # fmt: skip

@@ -129,8 +129,9 @@ class Planner(Seeders):
         out = [Attempt("reach/paper-seeded", s, Seed.PAPER, primary),
                Attempt("reach/dense", dense, Seed.PREVIOUS, primary),
                Attempt("reach/ik-seeded", dense, Seed.IK, primary)]  # fmt: skip
-        if fallback:  # Ipopt last: of 180 witnessed and tight plans it ran 3 times and won
-            # once, each ~1 s, where the IK-seeded SQP then planned in one iteration
+        if fallback:  # Ipopt last: where the SQP failed from stage 1, the IK-seeded SQP
+            # usually plans in an iteration or two, and Ipopt's failed fallback cost ~1 s first
+            # (bench_targets.py: the slowest witnessed UR5 target 1084 -> 175 ms)
             out += [Attempt("reach/paper-seeded/ipopt", s, Seed.PAPER, "ipopt"),
                     Attempt("reach/ik-seeded/ipopt", dense, Seed.IK, "ipopt")]  # fmt: skip
         return tuple(out)

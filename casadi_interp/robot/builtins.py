@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
 import math
 from dataclasses import dataclass
@@ -98,14 +99,23 @@ def _known_home(robot: Robot) -> Robot:
     starts at the built-in's home: ``load_robot("ur5.urdf")`` and ``load_robot("ur5")`` start alike
     (the UR5's all-zeros pose has its wrist 5.5 cm below the base plane)."""
     for key, b in _BUILTINS.items():
-        if b.kind != "urdf" or b.home is None:
+        if b.kind != "urdf" or b.home is None or _file_sha256(b.file) != robot.source.get("sha256"):
             continue
-        data = (resources.files(__package__) / "data" / b.file).read_bytes()
-        if hashlib.sha256(data).hexdigest() != robot.source.get("sha256"):
-            continue
-        if robot.joint_names == _load_builtin(key, None, None).joint_names:  # the same joints
+        if robot.joint_names == _default_joints(key):  # the same joints
             return dataclasses.replace(robot, home=np.array(b.home, float))
     return robot
+
+
+@functools.cache
+def _file_sha256(name: str) -> str:
+    """SHA-256 of a built-in's data file (read once per process)."""
+    return hashlib.sha256((resources.files(__package__) / "data" / name).read_bytes()).hexdigest()
+
+
+@functools.cache
+def _default_joints(key: str) -> tuple[str, ...]:
+    """The joint names of built-in ``key``'s default chain (loaded once per process)."""
+    return _load_builtin(key, None, None).joint_names
 
 
 def _with_accel_jerk(robot: Robot, b: Builtin) -> Robot:
