@@ -124,3 +124,26 @@ def test_a_5_joint_arm_with_an_off_axis_tool_finds_its_axis_goals():
             Fs = arm.fk(s)
             np.testing.assert_allclose(Fs[:3, 3], target.position, atol=1e-8)
             np.testing.assert_allclose(Fs[:3, :3] @ ta, target.axis, atol=1e-8)
+
+
+def test_stalled_starts_are_dropped_not_iterated(monkeypatch, irb120):
+    """A pose 3 m out of reach: every start stalls (its error stops falling), so the damped
+    least squares ends long before its 150 iterations instead of iterating 65 hopeless starts,
+    and finds nothing; a reachable pose is still solved (to the independent DH oracle)."""
+    from casadi_interp.robot import ik
+
+    sizes: list[int] = []
+    real = ik.flange_jacobian_np
+
+    def counting(robot, Q):
+        sizes.append(len(Q))
+        return real(robot, Q)
+
+    monkeypatch.setattr(ik, "flange_jacobian_np", counting)
+    far = ik.PoseGoal(np.array([3.0, 0.0, 0.5]), np.eye(3))
+    assert ik.ik_solutions(irb120, far) == []
+    assert len(sizes) < 60  # iterations (+1 final evaluation), against 151 without the rule
+    q = np.array([0.3, -0.4, 0.5, 0.2, 0.6, -0.3])
+    T = numpy_fk(q)
+    sols = ik.ik_solutions(irb120, ik.PoseGoal(T[:3, 3], T[:3, :3]), q_ref=q)
+    assert sols and np.abs(numpy_fk(sols[0]) - T).max() < 1e-9

@@ -92,7 +92,10 @@ def plan_parallel(planner: Planner, jobs: list[Job], executor, workers, chunksiz
     try:
         pool = executor.get_executor(pure=False) if _is_dask_client(executor) else executor
         n_workers = _n_workers(executor)
-        size = chunksize or max(1, min(16, len(jobs) // (4 * n_workers)))
+        # ~8 chunks per worker: a chunk is the unit of load balance, so the last one leaves
+        # the other workers idle for its length (60 targets in chunks of 7 on 2 workers: one
+        # idle ~0.16 s of 0.85 s); at most 16 targets per chunk, at least 1
+        size = chunksize or max(1, min(16, len(jobs) // (8 * n_workers)))
         by_index = {j.index: j for j in jobs}
         wire = [(j.index, j.target if isinstance(j.target, str) else target_wire(j.target),
                  j.duration, j.kwargs) for j in jobs]  # fmt: skip

@@ -18,6 +18,12 @@ __all__ = ["PoseGoal", "flange_jacobian_np", "ik_solutions", "nearest_turn"]
 #: a :class:`~casadi_interp.robot.model.Robot` (model.py imports this module)
 Robot = Any
 
+#: the damped least squares drops a start whose error did not fall by 10 % over this many
+#: iterations, unless the error is below STALL_ERROR (converging slowly near a singular wrist)
+STALL_EVERY = 10
+STALL_ERROR = 1e-6
+STALL_FACTOR = 0.9
+
 
 @dataclass(frozen=True)
 class PoseGoal:
@@ -70,14 +76,27 @@ def ik_solutions(robot, target, rng=None, restarts: int = 64, iters: int = 150, 
     found: list[tuple[float, np.ndarray]] = []
     Q = np.clip(np.array([q_ref + 1e-3] + [rng.uniform(lo, hi) for _ in range(restarts)]), lo, hi)
     active = np.ones(len(Q), bool)
-    for _ in range(iters):  # damped least squares, every start at once (numpy FK/Jacobian)
+    norm_then = np.full(len(Q), np.inf)  # each start's |e| STALL_EVERY iterations ago
+    for it in range(iters):  # damped least squares, every start at once (numpy FK/Jacobian)
         Re, pe, J = flange_jacobian_np(robot, Q[active])
         e, _ = errors(Re, pe)
         e, J = e[:, rows], J[:, rows]
         if B is not None:  # [Δp; Bᵀ(z × a)] and [J_v; Bᵀ J_ω]
             e = np.concatenate([e[:, :3], e[:, 3:] @ B], axis=1)
             J = np.concatenate([J[:, :3], np.einsum("ik,nkj->nij", B.T, J[:, 3:])], axis=1)
-        done = np.linalg.norm(e, axis=1) < 1e-12
+        norm = np.linalg.norm(e, axis=1)
+        done = norm < 1e-12
+        if it and it % STALL_EVERY == 0:
+            # a start whose error did not fall by 10 % over the last STALL_EVERY steps sits in a
+            # local minimum or against a limit: it is dropped (on the UR5 half the starts
+            # sat still from iteration ~40 to 150, two thirds of the IK's time)
+            idx = np.flatnonzero(active)
+            stalled = (norm > STALL_ERROR) & (norm > STALL_FACTOR * norm_then[idx])
+            norm_then[idx] = norm
+            if stalled.any():
+                active[idx[stalled]] = False
+                keep = ~stalled
+                Re, pe, J, e, norm, done = (a[keep] for a in (Re, pe, J, e, norm, done))
         if done.all():
             break
         # damping that vanishes with the error: near a singular wrist (q5 ≈ 0 on the
