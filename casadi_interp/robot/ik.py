@@ -102,8 +102,16 @@ def ik_solutions(robot, target, rng=None, restarts: int = 64, iters: int = 150, 
         # damping that vanishes with the error: near a singular wrist (q5 ≈ 0 on the
         # IRB-120) a fixed 1e-4 floor made the last digits take hundreds of iterations
         lam = 1e-12 + 1e-2 * np.minimum(1.0, np.einsum("ni,ni->n", e, e))
-        A = J @ np.transpose(J, (0, 2, 1)) + lam[:, None, None] * np.eye(J.shape[1])
-        dq = np.einsum("nij,ni->nj", J, np.linalg.solve(A, e[..., None])[..., 0])
+        dq = _dls_step(J, e, lam)
+        # a joint at a limit that the step pushes outwards is held there (its column out of
+        # J, the step solved again): clipping it instead left the others a step they could
+        # not finish, and the error fell ~6 % per iteration (Panda starts ran to 150)
+        idx = np.flatnonzero(active)
+        held = ((Q[idx] <= lo) & (dq < 0)) | ((Q[idx] >= hi) & (dq > 0))
+        rows_held = held.any(axis=1)
+        if rows_held.any():
+            Jh = J[rows_held] * ~held[rows_held][:, None, :]
+            dq[rows_held] = _dls_step(Jh, e[rows_held], lam[rows_held])
         step = np.max(np.abs(dq), axis=1)
         big = step > 0.5  # a trust region against the near-singular blow-up
         dq[big] *= (0.5 / step[big])[:, None]
@@ -121,6 +129,12 @@ def ik_solutions(robot, target, rng=None, restarts: int = 64, iters: int = 150, 
             if all(np.abs(q - f).max() > 1e-3 for _, f in found):
                 found.append((float(np.linalg.norm(q - q_ref)), q))
     return [q for _, q in sorted(found, key=lambda e: e[0])]
+
+
+def _dls_step(J, e, lam):
+    """Damped least-squares steps Jᵀ(JJᵀ + λI)⁻¹e for N problems at once."""
+    A = J @ np.transpose(J, (0, 2, 1)) + lam[:, None, None] * np.eye(J.shape[1])
+    return np.einsum("nij,ni->nj", J, np.linalg.solve(A, e[..., None])[..., 0])
 
 
 def flange_jacobian_np(robot, Q: np.ndarray):
