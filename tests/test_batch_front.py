@@ -7,6 +7,7 @@ from __future__ import annotations
 import csv
 import os
 import signal
+import sys
 import time
 from pathlib import Path
 
@@ -14,6 +15,7 @@ import numpy as np
 import pytest
 
 import casadi_interp as ci
+from casadi_interp.batch import front as batch
 from casadi_interp.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -60,7 +62,17 @@ def test_dask_local_cluster_equals_serial_bit_for_bit(robot, reference):
                                  dashboard_address=None) as cluster,
         distributed.Client(cluster) as client,
     ):  # fmt: skip
+        # pickled by value (a lambda): it runs in each worker process
+        def planners_built():
+            return client.run(lambda: len(sys.modules["casadi_interp.batch.worker"]
+                                          ._WORKER_PLANNERS))  # fmt: skip
+
+        batch.warm_up(client, robot)
+        built = planners_built()
         got = ci.plan_many(robot, targets, duration=2.0, executor=client, progress=False)
+        # the warm-up built each task thread's planner: the batch built none of its own
+        assert planners_built() == built
+        assert all(n >= 1 for n in built.values())
     assert_same(got, ref)
     assert all(r.success for r in got)
 

@@ -147,7 +147,14 @@ def warm_up(executor, robot: Robot, **options) -> float:
     ctor, _ = split_options(options)
     rd, opts = robot_wire(robot), planner_options(Planner(robot, **ctor))
     if _is_dask_client(executor):
-        executor.run(warm_worker, rd, opts)
+        # as tasks, one per worker thread: a planner's back-ends are per thread, and
+        # Client.run would build them in the worker's event-loop thread, which plans nothing
+        # (each task thread then built its own on its first chunk: ~0.25 s per worker)
+        info = executor.scheduler_info()["workers"]
+        futures = [executor.submit(warm_worker, rd, opts, i, pure=False, workers=[addr],
+                                   allow_other_workers=False)
+                   for addr, w in info.items() for i in range(int(w.get("nthreads", 1)))]
+        executor.gather(futures)
     else:
         n = _n_workers(executor)
         list(executor.map(warm_worker, [rd] * (4 * n), [opts] * (4 * n)))
