@@ -42,7 +42,7 @@ T, TOL = 2.0, 1e-8
 #: structures whose goal leaves a flat valley (a position-only goal and via-point): the two
 #: SQPs stop a few rounding-level iterations apart there (the stop on a rounding-level step),
 #: so their controls agree to ~1e-7 while the objectives agree to rounding
-FLAT = {"A": 1e-6}
+FLAT: dict[str, float] = {}
 X0 = np.zeros((4, 6))
 #: per structure: seeds where the Python SQP's first attempt plans, and one where it fails
 SEEDS = {"A": (0, 1, 7), "B": (0, 1, 2), "C": (2, 6, 0), "D": (2, 5, 0), "E": (0, 1, 2),

@@ -31,7 +31,7 @@ from ..nlp.problem import Problem
 from ..nlp.spec import ProblemSpec, stage1_spec
 from ..task.goal import goal_params
 from ..task.target import Target
-from . import sqp_core
+from . import curvature, sqp, sqp_core
 from .sqp import SqpBackend
 
 
@@ -119,7 +119,8 @@ def layout(robot, spec: ProblemSpec) -> dict[str, int]:
     return {"NP": pr.n_p, "P_GOAL": nm, "NP_GOAL": pr.n_goal, "P_VIA": nm + pr.n_goal,
             "P_T": pr.n_p - 1, "GOALS": len(pr.goals)}  # fmt: skip
 
-_SHARED = ("tol_feas", "tol_step", "screen", "elastic_penalty", "max_backtracks")
+_SHARED = ("tol_feas", "tol_step", "screen", "elastic_penalty", "max_backtracks",
+           "screen_rounds", "screen_break", "mu_factor", "mu_floor", "armijo", "tiny_step")
 
 def _options(bes) -> list[str]:
     """The SQP's options as C, read from the back-ends' own ``sqp_core.Options``: shared by
@@ -137,13 +138,17 @@ def _options(bes) -> list[str]:
     zero_tol = inspect.signature(daqp.solve).parameters["zero_tol"].default
     out.append(f"#define ZERO_TOL {_c(zero_tol)}")
     out.append(f"#define QP_PRIMAL_TOL {_c(sqp_core.QP_PRIMAL_TOL)}")
+    out.append(f"#define GN_REG {_c(sqp.GN_REG)}")
     if o1.max_elastic or o2.max_elastic:
         raise CodegenError("codegen --planner: sqp option max_elastic is not in the C planner")
     if o1.f_stall or o2.f_stall:
         raise CodegenError("codegen --planner: sqp option f_stall is not in the C planner")
     for tag, o in (("S1", o1), ("S2", o2)):
         out += [f"#define {tag}_MAX_ITER {int(o.max_iter)}", f"#define {tag}_TOL_F {_c(o.tol_f)}",
-                f"#define {tag}_CURVATURE {int(bool(o.curvature))}"]  # fmt: skip
+                f"#define {tag}_CURVATURE {int(bool(o.curvature))}",
+                f"#define {tag}_NEWTON_FEAS {_c(o.newton_feas if o.curvature else 0.0)}"]
+    out += [f"#define NRHO {len(curvature.RHO_STEPS)}",
+            _arr("RHO_STEPS", curvature.RHO_STEPS, "[NRHO]")]  # fmt: skip
     return out
 
 def _data(robot, spec: ProblemSpec, fns, bes) -> str:
@@ -252,11 +257,32 @@ CODES = {0: "ok", 1: "bad input", 2: "iteration limit", 3: "infeasible QP",
          4: "line search failed", 5: "stage 1 stalled", 6: "target missed",
          7: "limits broken between samples"}  # fmt: skip
 
+TRACE_FIELDS = ("stage", "trial", "iteration", "kept", "active", "elastic", "objective",
+                "violation", "step", "alpha", "mu")  # fmt: skip
+
+
+def trace_row_type(nx: int) -> type[ctypes.Structure]:
+    """``ci_plan_trace_row`` for nx = k·m controls."""
+    fields: list[tuple[str, type]] = [(n, ctypes.c_int if i < 6 else ctypes.c_double)
+              for i, n in enumerate(TRACE_FIELDS)]  # fmt: skip
+    fields.append(("x", ctypes.c_double * nx))
+    return type("CTraceRow", (ctypes.Structure,), {"_fields_": fields})
+
+
+class CTrace(ctypes.Structure):
+    _fields_ = [("rows", ctypes.c_void_p), ("capacity", ctypes.c_int),
+                ("count", ctypes.c_int), ("needed", ctypes.c_int)]  # fmt: skip
+
+
 def bind(lib: ctypes.CDLL) -> None:
     """ctypes signatures of the library's entry points (``ci_plan`` only in a classic build)."""
     f = lib.ci_plan_p
     f.restype = ctypes.c_int
     f.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.POINTER(CInfo), ctypes.c_void_p]
+    f = lib.ci_plan_p_trace
+    f.restype = ctypes.c_int
+    f.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.POINTER(CInfo), ctypes.c_void_p,
+                  ctypes.POINTER(CTrace)]  # fmt: skip
     if hasattr(lib, "ci_plan"):
         lib.ci_plan.restype = ctypes.c_int
         lib.ci_plan.argtypes = [ctypes.POINTER(CTarget), ctypes.c_void_p, ctypes.c_double,
@@ -271,6 +297,24 @@ def call_p(lib, p, k: int, m: int, work) -> tuple[int, np.ndarray, dict]:
     info = CInfo()
     code = lib.ci_plan_p(P.ctypes.data, U.ctypes.data, ctypes.byref(info), work)
     return code, U, {n: getattr(info, n) for n, _ in INFO_FIELDS}
+
+
+def call_p_trace(lib, p, k: int, m: int, work, capacity: int = 1000):
+    """``ci_plan_p_trace``: (code, controls (k, m), info, trace rows) with each row a dict of
+    :data:`TRACE_FIELDS` and its iterate ``x`` (k·m,); at most ``capacity`` rows
+    (:class:`~casadi_interp.errors.CodegenError` if the plan had more)."""
+    P = np.ascontiguousarray(p, float)
+    U = np.zeros((k, m))
+    info = CInfo()
+    rows = (trace_row_type(k * m) * capacity)()
+    tr = CTrace(ctypes.addressof(rows), capacity, 0, 0)
+    code = lib.ci_plan_p_trace(P.ctypes.data, U.ctypes.data, ctypes.byref(info), work,
+                               ctypes.byref(tr))  # fmt: skip
+    if tr.needed > tr.count:
+        raise CodegenError(f"ci_plan_p_trace: {tr.needed} iterations, capacity {capacity}")
+    out = [{n: getattr(r, n) for n in TRACE_FIELDS} | {"x": np.array(r.x)}
+           for r in rows[: tr.count]]  # fmt: skip
+    return code, U, {n: getattr(info, n) for n, _ in INFO_FIELDS}, out
 
 
 class CPlanner:

@@ -49,6 +49,7 @@ from .cplan import (
     CTarget,
     bind,
     call_p,
+    call_p_trace,
     classic,
     describe_task,
     planner_sources,
@@ -265,6 +266,12 @@ class CompiledPlanner:
         """(return code, controls (k, m), info) of ``ci_plan_p`` for the NLP's parameters p
         (:meth:`casadi_interp.nlp.problem.Problem.parameters`), any task of the structure."""
         return call_p(self.lib, p, self.k, self.m, ctypes.addressof(self._work()))
+
+    def plan_p_trace(self, p: np.ndarray, capacity: int = 1000):
+        """:meth:`plan_p` with the iterate trace of both stages (``ci_plan_p_trace``):
+        (code, controls, info, rows; :func:`.cplan.call_p_trace`)."""
+        return call_p_trace(self.lib, p, self.k, self.m, ctypes.addressof(self._work()),
+                            capacity)  # fmt: skip
 
 
 #: ci_plan's codes as the SQP's report statuses

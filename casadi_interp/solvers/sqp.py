@@ -25,9 +25,13 @@ from ..motion.integrator import point_maps, time_maps
 from ..nlp import rules
 from ..task import path_rows
 from ..task.goal import GoalSpec
-from . import sqp_core
+from . import curvature, sqp_core
 from .base import SolveReport
 from .linear_rows import Block, linear_rows, quadratic_objective
+
+#: Gauss–Newton's Hessian 2JᵀJ + GN_REG·I on the "paper" residual (JᵀJ is singular: fewer
+#: residuals than controls); the generated C planner reads it
+GN_REG = 1e-8
 
 
 class SqpBackend:
@@ -58,6 +62,8 @@ class SqpBackend:
         self.verbose = verbose
         self.opts = sqp_core.Options(max_iter=max_iter, verbose=verbose)
         self.opts.curvature = s.formulation != "paper"
+        if self.opts.curvature:
+            self.opts.newton_feas = 1e-4
         if s.formulation == "paper":
             self.opts.tol_f = 1e-24
             # Gauss–Newton on eq. (12) converges in ~10–20 iterations when it converges at
@@ -259,17 +265,17 @@ class SqpBackend:
                 b.jac = np.hstack([b.jac, col[:, None]])
         return out, loss
 
-    def _goal_curvature(self, x, ctx, lam_goal) -> np.ndarray:
+    def _goal_curvature(self, x, ctx, lam_goal, project: bool = True) -> np.ndarray:
         """Zᵀ P(λᵀ∇²c) Z in U: the goal rows' Lagrangian curvature over the goal states, mapped
-        by their affine maps Z and projected onto the PSD cone (DAQP needs a convex QP)."""
+        by their affine maps Z and projected onto the PSD cone (DAQP needs a convex QP);
+        ``project=False``: Zᵀ (λᵀ∇²c) Z, symmetrised only."""
         if not np.any(lam_goal):
             return 0.0  # type: ignore[return-value]
         k, m, G = self.k, self.m, len(self.goals)
         U = x.reshape(k, m)
         DG = ctx["goff"] + np.einsum("rgi,ij->rgj", ctx["gCu"], U)
         Hz = np.asarray(self.goal_hess(DG[0].T, DG[1].T, ctx["gp"], lam_goal))
-        w, V = np.linalg.eigh(0.5 * (Hz + Hz.T))
-        Hz = (V * np.maximum(w, 0.0)) @ V.T
+        Hz = curvature.psd_part(Hz) if project else 0.5 * (Hz + Hz.T)
         Z = np.zeros((2 * m * G, k * m))
         for r in range(2):
             for g in range(G):
@@ -374,9 +380,10 @@ class SqpBackend:
         return float(loss[0])
 
     def solve(self, x0: np.ndarray, p: np.ndarray, max_iter: int | None = None,
-              max_elastic: int = 0) -> SolveReport:  # fmt: skip
+              max_elastic: int = 0, trace: list | None = None) -> SolveReport:  # fmt: skip
         """Solve from x0 with parameters p (``max_iter``: this call's iteration limit;
-        ``max_elastic``: give up after that many elastic steps, 0 = never)."""
+        ``max_elastic``: give up after that many elastic steps, 0 = never; ``trace``: a list
+        that gets one :class:`~casadi_interp.solvers.sqp_core.TraceRow` per iteration)."""
         t0 = time.perf_counter()
         k, m = self.k, self.m
         ctx = self._ctx(p)
@@ -386,7 +393,7 @@ class SqpBackend:
                                        else max_iter, max_elastic=max_elastic)  # fmt: skip
         paper = self.spec.formulation == "paper"
 
-        def evaluate(x, jac=True, lam=None):
+        def evaluate(x, jac=True, lam=None, exact=False):
             blocks, loss = self.blocks(x, ctx, jac)
             if paper:
                 r, Jr = blocks[-1].value, blocks[-1].jac
@@ -396,7 +403,7 @@ class SqpBackend:
             if paper:
                 if not jac:
                     return float(r @ r), None, None, g, None, float(loss[0])
-                return (float(r @ r), 2 * Jr.T @ r, 2 * Jr.T @ Jr + 1e-8 * np.eye(k * m),
+                return (float(r @ r), 2 * Jr.T @ r, 2 * Jr.T @ Jr + GN_REG * np.eye(k * m),
                         g, J, float(loss[0]))  # fmt: skip
             if "tquad" in ctx:
                 f, grad, Hq = self._torque_objective(x, ctx, jac)
@@ -406,7 +413,12 @@ class SqpBackend:
                 f = float(np.sum(W[:, None] * R * R))
                 grad = (2 * Gq.T @ (W[:, None] * R)).ravel() if jac else None
             if lam is not None and jac:
-                Hq = Hq + self._goal_curvature(x, ctx, lam[-self.ne:])
+                Hx = None
+                if exact:  # near a solution: Newton's curvature, convex on J_eq's null space
+                    Hx = curvature.convexified(
+                        Hq + self._goal_curvature(x, ctx, lam[-self.ne:], project=False),
+                        J[eq_rows])  # fmt: skip
+                Hq = Hx if Hx is not None else Hq + self._goal_curvature(x, ctx, lam[-self.ne:])
             return f, grad, Hq, g, J, float(loss[0])
 
         blocks, _ = self.blocks(np.asarray(x0, float), ctx, jac=False)
@@ -415,8 +427,9 @@ class SqpBackend:
         self.labels = [lab for b in blocks for lab in b.labels]
         lo = np.concatenate([b.lo for b in blocks])
         hi = np.concatenate([b.hi for b in blocks])
+        eq_rows = lo == hi
         try:
-            res = sqp_core.solve(evaluate, x0, lo, hi, opts)
+            res = sqp_core.solve(evaluate, x0, lo, hi, opts, trace)
         except (ValueError, np.linalg.LinAlgError) as e:
             return SolveReport(x=np.asarray(x0, float), status="solver_error", solved=False,
                                iterations=0, solve_time=time.perf_counter() - t0,

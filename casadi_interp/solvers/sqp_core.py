@@ -30,6 +30,17 @@ class Options:
     tol_step: float = 1e-9  # ||d||_inf / (1 + ||x||_inf)
     tol_f: float = 0.0  # stop as soon as f <= tol_f and feasible (zero-residual problems)
     screen: float = 0.3  # keep inequality rows within this fraction of their range of a bound
+    #: re-solve the QP (at most screen_rounds times) with every unscreened row its step
+    #: would break by more than screen_break
+    screen_rounds: int = 10
+    screen_break: float = 1e-9
+    #: the ℓ1-merit weight μ ≥ mu_factor · max |λ| + mu_floor, and the Armijo fraction
+    mu_factor: float = 1.5
+    mu_floor: float = 1e-6
+    armijo: float = 1e-4
+    #: converged when no step length lowers the merit, feasible, and the step is below this
+    #: (relative to 1 + max |x|)
+    tiny_step: float = 1e-6
     elastic_penalty: float = 1e6
     max_backtracks: int = 30
     verbose: bool = False
@@ -42,6 +53,31 @@ class Options:
     #: give up (status "elastic_limit") after this many elastic steps (0 = never): a check that
     #: only asks whether a plan exists need not run a hopeless solve to max_iter
     max_elastic: int = 0
+    #: with ``curvature``: from the first full step (α = 1) taken at a largest row violation
+    #: of at most this on, ask ``evaluate(x, lam=..., exact=True)`` for the exact
+    #: (convexified) curvature: Newton steps (0 = never). The projected curvature alone
+    #: converges only linearly where a partial goal leaves a flat valley (rate ~0.6 on
+    #: position-only goals), and its stop then falls where the merit's rounding stops the
+    #: line search, ~1e-6 from the solution (issue #19: the C and Python SQPs parted there)
+    newton_feas: float = 0.0
+
+
+@dataclass(frozen=True)
+class TraceRow:
+    """One SQP iteration as the trace records it (the C planner's ``ci_plan_trace_row``): the
+    iterate x at its start, f and the largest row violation there, the QP step's ∞-norm, the
+    accepted step length α (0 when the iteration stopped before the line search), the rows
+    the QP saw (screened) and those with a non-zero multiplier (active), elastic mode."""
+
+    iteration: int
+    x: np.ndarray
+    objective: float
+    violation: float
+    step: float
+    alpha: float
+    kept: int
+    active: int
+    elastic: bool
 
 
 @dataclass
@@ -82,8 +118,19 @@ def _elastic_qp(H, c, J, blo, bhi, eq, rho):
     return np.asarray(d), np.asarray(info["lam"]), flag
 
 
-def solve(evaluate, x0, lo, hi, opts: Options | None = None) -> Result:
-    """Run the SQP from x0; see the module docstring."""
+def _note(trace: list | None, row: tuple, alpha: float) -> None:
+    """Append this iteration's :class:`TraceRow` (``row``: it, x, f, viol, step, keep, lam,
+    elastic) to ``trace`` if there is one."""
+    if trace is not None:
+        it, x, f, viol, step, keep, lam, elastic = row
+        trace.append(TraceRow(it, x.copy(), f, float(viol.max(initial=0.0)), step, alpha,
+                              int(keep.size), int(np.count_nonzero(lam)), bool(elastic)))
+
+
+def solve(evaluate, x0, lo, hi, opts: Options | None = None,
+          trace: list | None = None) -> Result:  # fmt: skip
+    """Run the SQP from x0; see the module docstring. ``trace``: a list that gets one
+    :class:`TraceRow` per iteration."""
     o = opts or Options()
     x = np.array(x0, dtype=float)
     eq = lo == hi
@@ -100,27 +147,29 @@ def solve(evaluate, x0, lo, hi, opts: Options | None = None) -> Result:
 
     status, message = "max_iter", "iteration limit reached"
     it = 0
+    newton = False
     for it in range(1, o.max_iter + 1):
         viol = violation(g, lo, hi)
         # row screening: equalities, violated rows and inequalities near a bound
         near = eq | (viol > 0) | (g > hi - o.screen * rng) | (g < lo + o.screen * rng)
         keep = np.flatnonzero(near)
         blo, bhi = lo - g, hi - g
-        for _ in range(10):
+        for _ in range(o.screen_rounds):
             d, lam_k, flag = _qp(H, grad, J[keep], blo[keep], bhi[keep], eq[keep],
                                  QP_PRIMAL_TOL)
             if flag not in (1, 2):
                 break
             pred = violation(J @ d, blo, bhi)  # rows the step would break
             pred[keep] = 0.0
-            extra = np.flatnonzero(pred > 1e-9)
+            extra = np.flatnonzero(pred > o.screen_break)
             if extra.size == 0:
                 break
             keep = np.union1d(keep, extra)
         lam = np.zeros(g.size)
+        elastic_step = flag not in (1, 2)
         if flag in (1, 2):
             lam[keep] = lam_k
-            mu = max(mu, 1.5 * float(np.max(np.abs(lam), initial=0.0)) + 1e-6)
+            mu = max(mu, o.mu_factor * float(np.max(np.abs(lam), initial=0.0)) + o.mu_floor)
             dphi = float(grad @ d) - mu * float(viol.sum())
         else:  # infeasible (or failed) linearisation: elastic mode on the screened rows
             elastic += 1
@@ -135,15 +184,18 @@ def solve(evaluate, x0, lo, hi, opts: Options | None = None) -> Result:
                 break
             lam = np.zeros(g.size)
             lam[keep] = lam_k
-            mu = max(mu, min(o.elastic_penalty, 1.5 * float(np.max(np.abs(lam))) + 1e-6))
+            mu = max(mu, min(o.elastic_penalty,
+                             o.mu_factor * float(np.max(np.abs(lam))) + o.mu_floor))
             lin = violation(g + J @ d, lo, hi).sum()
             dphi = float(grad @ d + 0.5 * d @ H @ d) - mu * float(viol.sum() - lin)
         phi = f + mu * float(viol.sum())
         step = float(np.max(np.abs(d), initial=0.0))
+        row = (it, x, f, viol, step, keep, lam, elastic_step)  # what the trace records
         if viol.max(initial=0.0) <= o.tol_feas and (
             step <= o.tol_step * (1 + float(np.max(np.abs(x)))) or f <= o.tol_f
         ):
             status, message = "converged", "step and constraint violation below tolerance"
+            _note(trace, row, 0.0)
             record()
             it -= 1
             break
@@ -152,19 +204,22 @@ def solve(evaluate, x0, lo, hi, opts: Options | None = None) -> Result:
             xt = x + alpha * d
             ft, _, _, gt, _, _ = evaluate(xt, jac=False)
             phit = ft + mu * float(violation(gt, lo, hi).sum())
-            if np.isfinite(phit) and phit <= phi + 1e-4 * alpha * min(dphi, 0.0):
+            if np.isfinite(phit) and phit <= phi + o.armijo * alpha * min(dphi, 0.0):
                 accepted = True
                 break
             alpha *= 0.5
         if not accepted:
-            if viol.max(initial=0.0) <= o.tol_feas and step <= 1e-6 * (1 + np.max(np.abs(x))):
+            if viol.max(initial=0.0) <= o.tol_feas and step <= o.tiny_step * (
+                    1 + np.max(np.abs(x))):  # fmt: skip
                 status, message = "converged", "no merit decrease along a tiny step"
             else:
                 status, message = "line_search_failed", f"no ℓ1-merit decrease (μ = {mu:.3g})"
+            _note(trace, row, 0.0)
             record()
             break
         if viol.max(initial=0.0) <= o.tol_feas and alpha * step <= o.tol_step * (
                 1 + float(np.max(np.abs(x)))):  # fmt: skip
+            _note(trace, row, alpha)
             # feasible, and the merit accepts only a step at rounding level: on redundant
             # arms the search otherwise ran to max_iter at α ~ 1e-9 (7 joints: 100 iterations
             # where the optimum was reached in 50)
@@ -176,8 +231,13 @@ def solve(evaluate, x0, lo, hi, opts: Options | None = None) -> Result:
                 f"{it:3d} f {f:.6e} viol {viol.max(initial=0):.1e} |d| {step:.1e}"
                 f" alpha {alpha:.3g} mu {mu:.2e} rows {keep.size} flag {flag}"
             )
+        _note(trace, row, alpha)
         x = xt
-        f, grad, H, g, J, loss = evaluate(x, lam=lam) if o.curvature else evaluate(x)
+        if o.curvature and o.newton_feas:
+            newton = newton or (alpha == 1.0 and viol.max(initial=0.0) <= o.newton_feas)
+            f, grad, H, g, J, loss = evaluate(x, lam=lam, exact=newton)
+        else:
+            f, grad, H, g, J, loss = evaluate(x, lam=lam) if o.curvature else evaluate(x)
         record()
         if (o.f_stall and len(objectives) > 3 and violations[-1] <= 1e-8
                 and objectives[-4] - f <= o.f_stall * abs(f)):  # fmt: skip
