@@ -6,13 +6,15 @@ constraints (LinePath, KeepAxis, MaxTcpSpeed, MaxTcpAcceleration, TcpBox).
 Each family appears once in a combined task (benchmarks/random_tasks.py GROUPS: one structure,
 one compile each). Per structure: ci_plan_p (through ctypes, the library codegen=True loads)
 against the Python SQP under the same rule (stage 1, the steered reach SQP, verify.check) —
-the same success, the same controls to 1e-8 (1e-6 in the flat valley of structure A) and
+the same success, the same controls to 1e-8 (also in structure A's flat valley: the SQP's
+Newton steps near a solution, sqp_core.Options.newton_feas) and
 objectives to 1e-9 —, the C plan passing verify.check (the
 independent numpy oracle: dense grid, goals, distances, path rows), and codegen=True's plan
 against the in-memory one. The seeds were picked (from the first 12) so that each structure has
 two plans that succeed and, for A, C, D and F, one whose first attempt fails in both; agreement
-over 200 seeds per family, and where 1e-8 does not hold (the flat valleys of partial goals:
-objectives equal, controls to ~1e-6), is benchmarks/bench_cplan.py --families. Then strict C99
+over 200 seeds per family, and where 1e-8 still does not hold (partial goals whose exact
+curvature the convexification cannot make definite: the projected curvature's linear crawl),
+is benchmarks/bench_cplan.py --families. Then strict C99
 and ASan/UBSan on a task build with bad parameter vectors."""
 
 from __future__ import annotations
@@ -39,10 +41,6 @@ if str(BENCH) not in sys.path:
 from random_tasks import GROUPS, combined  # noqa: E402
 
 T, TOL = 2.0, 1e-8
-#: structures whose goal leaves a flat valley (a position-only goal and via-point): the two
-#: SQPs stop a few rounding-level iterations apart there (the stop on a rounding-level step),
-#: so their controls agree to ~1e-7 while the objectives agree to rounding
-FLAT: dict[str, float] = {}
 X0 = np.zeros((4, 6))
 #: per structure: seeds where the Python SQP's first attempt plans, and one where it fails
 SEEDS = {"A": (0, 1, 7), "B": (0, 1, 2), "C": (2, 6, 0), "D": (2, 5, 0), "E": (0, 1, 2),
@@ -95,7 +93,7 @@ def test_c_planner_agrees_with_the_python_sqp(group, irb120, py, fast_cache):
         assert (code == 0) == ok, (group, code, info)
         oks.append(ok)
         if ok:
-            assert _agree(U, Up) <= FLAT.get(group, TOL), (group, _agree(U, Up))
+            assert _agree(U, Up) <= TOL, (group, _agree(U, Up))
             p = case.params(built)
             fc, fp = built.backend.objective(U.ravel(), p), built.backend.objective(Up.ravel(), p)
             assert abs(fc - fp) <= 1e-9 * (1 + abs(fp)), (group, fc, fp)
