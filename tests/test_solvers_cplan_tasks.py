@@ -100,6 +100,12 @@ def test_c_planner_agrees_with_the_python_sqp(group, irb120, py, fast_cache):
             chk = case.check(Trajectory(case.T, case.X0, U, robot=irb120), irb120)
             assert chk.ok and chk.target_reached, chk.violations[:3]
             assert info["goal_violation"] <= 1e-8
+            assert info["dense_samples"] > 0
+        # without its dense check (codegen=True: verify.check decides) the C plans the same
+        code2, U2, info2 = cp.plan_p(case.params(built), dense_check=False)
+        assert info2["dense_samples"] == 0
+        if code in (0, 7):  # CI_PLAN_OK, CI_PLAN_LIMITS_BETWEEN: the SQP's result is final
+            assert np.array_equal(U2, U) and code2 in ((0,) if code == 0 else (0, 7))
     assert sum(oks) >= 2
 
 

@@ -283,6 +283,10 @@ def bind(lib: ctypes.CDLL) -> None:
     f.restype = ctypes.c_int
     f.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.POINTER(CInfo), ctypes.c_void_p,
                   ctypes.POINTER(CTrace)]  # fmt: skip
+    f = lib.ci_plan_p_ex
+    f.restype = ctypes.c_int
+    f.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.POINTER(CInfo), ctypes.c_void_p,
+                  ctypes.c_void_p, ctypes.c_int]  # fmt: skip
     if hasattr(lib, "ci_plan"):
         lib.ci_plan.restype = ctypes.c_int
         lib.ci_plan.argtypes = [ctypes.POINTER(CTarget), ctypes.c_void_p, ctypes.c_double,
@@ -290,12 +294,19 @@ def bind(lib: ctypes.CDLL) -> None:
     lib.ci_plan_work_size.restype = ctypes.c_size_t
 
 
-def call_p(lib, p, k: int, m: int, work) -> tuple[int, np.ndarray, dict]:
-    """``ci_plan_p`` on the parameter vector p: (code, controls (k, m), info)."""
+#: ci_plan_p_ex's flag (casadi_interp_plan.h): no dense check in C, the caller runs its own
+NO_DENSE_CHECK = 1
+
+
+def call_p(lib, p, k: int, m: int, work, dense_check: bool = True
+           ) -> tuple[int, np.ndarray, dict]:  # fmt: skip
+    """``ci_plan_p`` on the parameter vector p: (code, controls (k, m), info); without
+    ``dense_check`` ``ci_plan_p_ex`` with :data:`NO_DENSE_CHECK`."""
     P = np.ascontiguousarray(p, float)
     U = np.zeros((k, m))
     info = CInfo()
-    code = lib.ci_plan_p(P.ctypes.data, U.ctypes.data, ctypes.byref(info), work)
+    code = lib.ci_plan_p_ex(P.ctypes.data, U.ctypes.data, ctypes.byref(info), work, None,
+                            0 if dense_check else NO_DENSE_CHECK)  # fmt: skip
     return code, U, {n: getattr(info, n) for n, _ in INFO_FIELDS}
 
 

@@ -262,10 +262,11 @@ class CompiledPlanner:
                                 ctypes.byref(info), ctypes.addressof(self._work()))  # fmt: skip
         return code, U, {n: getattr(info, n) for n, _ in INFO_FIELDS}
 
-    def plan_p(self, p: np.ndarray) -> tuple[int, np.ndarray, dict]:
+    def plan_p(self, p: np.ndarray, dense_check: bool = True) -> tuple[int, np.ndarray, dict]:
         """(return code, controls (k, m), info) of ``ci_plan_p`` for the NLP's parameters p
-        (:meth:`casadi_interp.nlp.problem.Problem.parameters`), any task of the structure."""
-        return call_p(self.lib, p, self.k, self.m, ctypes.addressof(self._work()))
+        (:meth:`casadi_interp.nlp.problem.Problem.parameters`), any task of the structure;
+        ``dense_check=False``: the C skips its dense check (the caller runs verify.check)."""
+        return call_p(self.lib, p, self.k, self.m, ctypes.addressof(self._work()), dense_check)
 
     def plan_p_trace(self, p: np.ndarray, capacity: int = 1000):
         """:meth:`plan_p` with the iterate trace of both stages (``ci_plan_p_trace``):
