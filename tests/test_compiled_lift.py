@@ -8,6 +8,7 @@ import pytest
 
 import casadi_interp as ci
 from casadi_interp.compiled.lift import nlp_functions
+from casadi_interp.nlp.hessian import gn_hessian
 from casadi_interp.nlp.problem import Problem
 from casadi_interp.nlp.spec import ProblemSpec
 
@@ -38,9 +39,7 @@ def test_lifted_derivatives_equal_casadis_own(irb120, spec):
 
 
 def test_sqp_functions_equal_the_ipopt_ones_and_gn_hessian(irb120):
-    """For "sqp-gn": nlp_jac_fg is (f, ∇f, g, ∂g/∂x) and ci_gn_hess is solvers.gn_hessian."""
-    from casadi_interp.nlp.problem import gn_hessian
-
+    """For "sqp-gn": nlp_jac_fg is (f, ∇f, g, ∂g/∂x) and ci_gn_hess is nlp.hessian.gn_hessian."""
     problem = Problem(irb120, ProblemSpec(4, 6, "paper", 0))
     sqp, ipo = nlp_functions(problem, "sqp-gn"), nlp_functions(problem, "ipopt")
     rng = np.random.default_rng(6)

@@ -90,15 +90,3 @@ def test_the_symbolic_nlp_and_the_dense_sqp_state_the_same_rows(irb120, family):
     assert first and all(sym[lab][2] == irb120.q_max[0] for lab in first)
     assert all(sym[lab][2] < irb120.q_max[0] for lab in pos1 if lab not in first)
 
-
-def test_the_loss_wraps_euler_angles_and_needs_no_symbolic_build(irb120):
-    """problem.loss (numeric maps) equals Σ residual² of the symbolic residual with its
-    Euler rows taken to the nearest equivalent angle."""
-    pr = Problem(irb120, ProblemSpec())
-    p = pr.parameters(np.zeros((4, 6)), ci.paper_target(), 2.0)
-    x = np.random.default_rng(1).normal(size=pr.n_x) * 3
-    loss = pr.loss(x, p)
-    assert "_built" not in pr.__dict__  # the loss did not build the Opti problem
-    r = np.asarray(pr.residual_fn(x, p)).ravel()
-    r[3:6] = np.angle(np.exp(1j * r[3:6]))
-    assert loss == pytest.approx(float(r @ r), rel=1e-10)

@@ -26,7 +26,8 @@ from pathlib import Path
 import casadi as ca
 
 from ..errors import CodegenError
-from ..nlp.problem import Problem, gn_hessian
+from ..nlp.hessian import gn_hessian
+from ..nlp.problem import Problem
 
 
 # ---- the NLP as compact CasADi functions ------------------------------------------------------
@@ -209,7 +210,7 @@ def nlp_functions(problem: Problem, solver: str = "ipopt") -> dict[str, ca.Funct
         out["nlp_fg"] = fn("nlp_fg", [X, P], [f0, g0], xp, ["f", "g"])
         out["nlp_jac_fg"] = fn("nlp_jac_fg", [X, P], [f1, grad_f, g1, jac_g], xp,
                                ["f", "grad_f_x", "g", "jac_g_x"])  # fmt: skip
-        if solver == "sqp-gn":  # the solver's own Hessian (solvers.gn_hessian), compiled
+        if solver == "sqp-gn":  # the solver's own Hessian (nlp.hessian.gn_hessian), compiled
             out["ci_gn_hess"] = fn(
                 "ci_gn_hess",
                 [X, P, LF, LG],

@@ -1,13 +1,10 @@
 """The NLP, built once per problem structure, for every task (no solver here).
 
 Decision variable: the controls U = [u_0; …; u_{k-1}] (k·m values, row-major (k, m)), the n-th
-derivative of every joint held on each of k intervals (eq. 14). Parameters p, one layout for
-every engine: the start state X_0 (n·m, row-major (n, m)), each goal's numbers (the final goal
-first, then the via-points in time order; :func:`casadi_interp.task.goal.goal_params`), the
-obstacles' numbers, the path constraints' numbers at every constraint point (point-major,
-:func:`casadi_interp.task.path_rows.point_numbers`), the via-point times [s] and the
-duration T [s]; so one built problem serves every target, start state, obstacle placement,
-path and duration of its structure.
+derivative of every joint held on each of k intervals (eq. 14). Parameters p: start state,
+goals, obstacles, path numbers, via times and T, one layout for every engine
+(:mod:`casadi_interp.nlp.layout`), so one built problem serves every target, start state,
+obstacle placement, path and duration of its structure.
 
 Every state along the plan is affine in U (eq. 9, X = ℳ X_0 + ℵ U; evaluated per interval with
 the exact Taylor maps of `integrator.taylor_matrices`), so FK, Jacobian and RNEA are built on
@@ -42,14 +39,15 @@ import casadi as ca
 import numpy as np
 
 from .._util import graph_property
-from ..motion.integrator import taylor_matrices, time_maps
 from ..robot.model import Robot
 from ..task import path_rows
 from ..task.goal import GoalSpec, goal_params
 from ..task.path_rows import PathSpec
 from ..task.target import Waypoint
 from ..task.task import CollisionSpec, TaskSpec
-from . import rules
+from . import rules, transcription
+from .goal_loss import GoalLoss
+from .layout import ParameterLayout
 from .spec import ProblemSpec
 
 log = logging.getLogger(__name__)
@@ -73,8 +71,9 @@ class Problem:
         #: the path constraints' numbers: per constraint point, after the obstacles'
         self.paths: PathSpec | None = self.task.paths
         self.n_path = self.paths.n_numbers * self.point_times.size if self.paths else 0
-        self.n_goal = self.n_goal_only + self.n_obstacle + self.n_path
-        self.n_p = spec.order * m + self.n_goal + (len(self.goals) - 1) + 1
+        self.layout = ParameterLayout(spec.order, m, self.n_goal_only, self.n_obstacle,
+                                      self.n_path, len(self.goals) - 1)  # fmt: skip
+        self.n_goal, self.n_p = self.layout.n_goal, self.layout.n_p
         self.build_time = 0.0
 
     # ---- the parameter layout -----------------------------------------------------------
@@ -96,8 +95,8 @@ class Problem:
                              f" {self.n_obstacle}")  # fmt: skip
         X0 = np.asarray(start, float)
         path = self.path_numbers(X0, target, float(duration), tuple(via), paths)
-        return np.concatenate([X0.ravel(), *gps, obs, path,
-                               [w.time for w in via], [float(duration)]])  # fmt: skip
+        return self.layout.pack(X0, np.concatenate(gps), obs, path, [w.time for w in via],
+                                duration)  # fmt: skip
 
     def path_numbers(self, X0: np.ndarray, target, T: float, via: tuple,
                      paths: PathSpec | None = None) -> np.ndarray:  # fmt: skip
@@ -115,12 +114,7 @@ class Problem:
 
     def unpack(self, p: np.ndarray):
         """(X0 (n, m), goal and obstacle numbers, via times [s], T [s]) from p."""
-        n, m = self.spec.order, self.robot.dof
-        p = np.asarray(p, float)
-        X0 = p[: n * m].reshape(n, m)
-        gp = p[n * m: n * m + self.n_goal]
-        times = p[n * m + self.n_goal: -1]
-        return X0, gp, times, float(p[-1])
+        return self.layout.unpack(p)
 
     # ---- the bounds (they depend on the start: the first-interval rule) -----------------
     def bounds(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -144,19 +138,8 @@ class Problem:
         return self._bounds(None, None)[1]
 
     def _bounds(self, X0, tau0) -> tuple[np.ndarray, np.ndarray]:
-        s, lim, pt = self.spec, self.robot.limits, self.point_times
-        lo, hi = [], []
-        for fam in rules.limit_families(lim, s):
-            r = cast(int, fam.order)  # the linear families have one
-            start = X0[r] if X0 is not None and r < s.order else None
-            a, b = fam.bounds(pt, s.intervals, start)
-            lo.append(a.T.ravel())  # rows joint-major: (joint, point)
-            hi.append(b.T.ravel())
-        tf = rules.torque_family(lim, s)
-        a, b = tf.bounds(pt, s.intervals, tau0)
-        lo += [a.T.ravel(), self._tail[0]]
-        hi += [b.T.ravel(), self._tail[1]]
-        return np.concatenate(lo), np.concatenate(hi)
+        lo, hi = rules.limit_bounds(self.robot.limits, self.spec, X0, tau0)
+        return np.concatenate([lo, self._tail[0]]), np.concatenate([hi, self._tail[1]])
 
     # ---- the symbolic NLP -------------------------------------------------------------------
     @graph_property
@@ -230,10 +213,16 @@ class Problem:
             lo.append(np.zeros(n_end))
             hi.append(np.zeros(n_end))
             for g in self.goals:
-                _, glo, ghi, _ = self._goal_rows(g)
+                _, glo, ghi, _ = transcription.goal_row_function(self.robot, g)
                 lo.append(glo)
                 hi.append(ghi)
         return (np.concatenate(lo or [np.zeros(0)]), np.concatenate(hi or [np.zeros(0)]))
+
+    @property
+    def path_row_span(self) -> tuple[int, int]:
+        """(first row, count) of the path constraints' rows in g (with paths only)."""
+        self.nlp  # noqa: B018 - built on first use, sets _path_span
+        return self._path_span
 
     @graph_property
     def _n_dist(self) -> int:
@@ -241,23 +230,10 @@ class Problem:
 
     @graph_property
     def _distance_fn(self) -> ca.Function | None:
-        """(q, obstacle numbers) → distance rows at one configuration, and their labels."""
-        coll = self.task.collision
-        if coll is None:
-            self._dist_labels: list = []
-            return None
-        q = ca.SX.sym("q", self.robot.dof)
-        op = ca.SX.sym("op", self.n_obstacle)
-        d, self._dist_labels = coll.rows(self.robot, q, op)
-        return ca.Function("distance_rows", [q, op], [d])
-
-    def _goal_rows(self, g: GoalSpec):
-        """(rows fn of (q, q̇, goal numbers), lo, hi, labels) of one goal kind."""
-        m = self.robot.dof
-        q, qd, gp = ca.SX.sym("q", m), ca.SX.sym("qd", m), ca.SX.sym("gp", g.n_params)
-        r, lo, hi, lab = g.rows(self.robot, q, qd, gp)
-        res = g.residual(self.robot, q, qd, gp)
-        return ca.Function("goal_rows", [q, qd, gp], [r, res]), lo, hi, lab
+        """(q, obstacle numbers) → distance rows at one configuration (labels: _dist_labels)."""
+        fn, self._dist_labels = transcription.distance_function(
+            self.robot, self.task.collision, self.n_obstacle)
+        return fn
 
     def _build(self, free_time: bool = False) -> dict:
         spec, robot, task = self.spec, self.robot, self.task
@@ -265,91 +241,32 @@ class Problem:
         opti = ca.Opti()
         w = opti.variable(self.n_x)
         p = opti.parameter(self.n_p)
-        X0 = ca.reshape(p[: n * m], m, n).T  # (n, m), row r = r-th derivative
-        o = n * m
-        ng, no = self.n_goal_only, self.n_obstacle
-        GP = p[o: o + ng]
-        OP = p[o + ng: o + ng + no]
-        PP = p[o + ng + no: o + self.n_goal]  # the path numbers, point-major
-        vias = p[o + self.n_goal: self.n_p - 1]
-        T = opti.variable() if free_time else p[self.n_p - 1]
+        X0, GP, OP, PP, vias, T_p = self.layout.split(p)
+        T = opti.variable() if free_time else T_p
         dt = T / k
         U = [w[i * m: (i + 1) * m].T for i in range(k)]  # rows (1, m)
 
         # knot states by eq. (5) and the exact in-interval maps for the constraint points
-        A, B = taylor_matrices(n, dt)
-        A, B = A[:n, :], B[:n]
-        X = [X0]
-        for i in range(k):
-            X.append(ca.mtimes(A, X[i]) + ca.mtimes(B, U[i]))
-        fracs = rules.point_fractions(spec)[:-1]
-        maps = [taylor_matrices(n, f * dt) for f in fracs]
-        pts = []  # (n+1, m) derivative blocks at every constraint point, in time order
-        for i in range(k):
-            for E, F in maps:
-                pts.append(ca.mtimes(E, X[i]) + ca.mtimes(F, U[i]))
-            pts.append(ca.vertcat(X[i + 1], U[i]))
+        X = transcription.knot_states(X0, U, n, dt)
+        pts = transcription.point_blocks(X, U, n, rules.point_fractions(spec)[:-1], dt)
         npts = len(pts)
         pt = self.point_times
 
-        def deriv(r):  # (m, npts): r-th derivative at all constraint points
-            if r > n:
-                return ca.MX.zeros(m, npts)
-            return ca.horzcat(*[b[r, :].T for b in pts])
-
-        rows: list = []
-        labels: list = []
-        for fam in rules.limit_families(robot.limits, spec):
-            J = fam.joints
-            D = deriv(fam.order)
-            rows += [D[int(j), :].T / fam.scale[j] for j in J]
-            labels += [(fam.name, int(j), t) for j in J for t in pt]
-        Q, QD, QDD = deriv(0), deriv(1), deriv(2)
-        TAU = robot.symbolic["inverse_dynamics"].map(npts)(Q, QD, QDD)
-        tf = rules.torque_family(robot.limits, spec)
-        rows += [TAU[int(j), :].T / tf.scale[j] for j in tf.joints]
-        labels += [("torque", int(j), t) for j in tf.joints for t in pt]
+        rows, labels = transcription.limit_rows(robot, spec, pts, pt)
+        Q, QD, QDD = (transcription.derivative(pts, r, n, m) for r in range(3))
         if self._distance_fn is not None:
             args = [Q] + ([OP] if self.n_obstacle else [ca.DM.zeros(0, 1)])
-            dist = self._distance_fn.map(npts)(*args)  # (rows, npts)
-            rows.append(ca.vec(dist))
+            rows.append(ca.vec(self._distance_fn.map(npts)(*args)))  # (rows, npts)
             labels += [(lab, -1, t) for t in pt for lab in self._dist_labels]
         if self.paths is not None:
-            self._path_rows = (sum(r.numel() for r in rows), self.paths.n_rows * npts)
-            fn = path_rows.row_function(robot, self.paths).map(npts)
-            rows.append(ca.vec(fn(Q, QD, QDD, ca.reshape(PP, self.paths.n_numbers, npts))))
+            self._path_span = (sum(r.numel() for r in rows), self.paths.n_rows * npts)
+            rows.append(transcription.path_rows(robot, self.paths, Q, QD, QDD, PP))
             labels += [(lab, -1, t) for t in pt for lab in self.paths.labels()]
 
         # the goals' states: the final one at T, the via-points' at their (parameter) times
-        def state_at(t):
-            """(n+1, m) derivatives at time t [s]: a time on a knot belongs to the interval
-            before it (as integrator.time_maps)."""
-            u = t / dt - 1e-12
-            acc = 0
-            for i in range(k):
-                E, F = taylor_matrices(n, t - i * dt)
-                blk = ca.mtimes(E, X[i]) + ca.mtimes(F, U[i])
-                if k == 1:
-                    return blk
-                cond = u <= 1 if i == 0 else (u > k - 1 if i == k - 1 else
-                                             ca.logic_and(u > i, u <= i + 1))  # fmt: skip
-                acc = acc + ca.if_else(cond, blk, ca.MX.zeros(n + 1, m))
-            return acc
-
-        ends = [ca.vertcat(X[k], U[k - 1])] + [state_at(vias[j]) for j in range(vias.numel())]
-        resid, off = [], 0
-        goal_rows = []
-        for j, g in enumerate(self.goals):
-            fn, _, _, lab = self._goal_rows(g)
-            qd_j = ends[j][1, :].T if n >= 2 else U[k - 1].T
-            r, res = fn(ends[j][0, :].T, qd_j, GP[off: off + g.n_params])
-            off += g.n_params
-            goal_rows.append(r)
-            resid.append(res)
-            where = "target" if j == 0 else f"waypoint {j}"
-            goal_labels = [(f"{where} {name}", i, 1.0 if j == 0 else -1.0) for name, i in lab]
-            goal_rows[-1] = (r, goal_labels)
-        residual = ca.vertcat(*resid)
+        ends = [ca.vertcat(X[k], U[k - 1])] + [transcription.state_at(vias[j], X, U, n, dt)
+                                          for j in range(vias.numel())]
+        goal_rows, residual = transcription.goal_rows(robot, self.goals, ends, GP, U[k - 1])
         loss = ca.sumsqr(residual)  # eq. (12) for the paper's goal
         if spec.formulation == "reach":
             if task.end == "smooth":
@@ -359,7 +276,7 @@ class Problem:
             for r, lab in goal_rows:
                 rows.append(r)
                 labels += lab
-            objective = self._smoothness(X, U, dt)
+            objective = transcription.smoothness(spec, robot, X, U, dt)
         else:
             objective = loss
 
@@ -369,11 +286,7 @@ class Problem:
         lbg, ubg = self.lbg, self.ubg
         opti.minimize(objective)
         opti.subject_to(opti.bounded(lbg, g, ubg))
-        qT, qdT = X[k][0, :].T, (X[k][1, :].T if n >= 2 else U[k - 1].T)
-        Tk, twk = robot.symbolic["fk_twist"](qT, qdT)
-        Rt = ca.reshape(GP[3:12], 3, 3).T
-        Re = ca.mtimes(Rt.T, Tk[:3, :3])
-        rot_err = 0.5 * ca.vertcat(Re[2, 1] - Re[1, 2], Re[0, 2] - Re[2, 0], Re[1, 0] - Re[0, 1])
+        Tk, twk, rot_err = transcription.end_pose(robot, ends[0], GP[3:12], U[k - 1])
         return {"opti": opti, "nlp": {"x": opti.x, "p": opti.p, "f": opti.f, "g": g},
                 "labels": labels, "residual": residual,
                 "loss_fn": ca.Function("loss", [w, p], [loss]),
@@ -381,95 +294,18 @@ class Problem:
                 "objective_fn": ca.Function("objective", [w, p], [objective]),
                 "end_fn": ca.Function("end", [w, p], [Tk, twk, rot_err])}  # fmt: skip
 
-    def _smoothness(self, X, U, dt):
-        """Σ_i ∫ over interval i of |q^(r)|² (exact by Gauss–Legendre with n+1 nodes), or of
-        |τ/τ_max|² at the same nodes for "torque"."""
-        spec, robot = self.spec, self.robot
-        n = spec.order
-        nodes, weights = rules.quadrature(n + 1)
-        total = 0
-        blocks = []
-        r = rules.smoothness_order(spec)
-        for i in range(len(U)):
-            for s, wq in zip(nodes, weights):
-                E, F = taylor_matrices(n, s * dt)
-                d = ca.mtimes(E, X[i]) + ca.mtimes(F, U[i])
-                if spec.smoothness == "torque":
-                    blocks.append((wq, d))
-                else:
-                    total = total + wq * ca.sumsqr(d[r, :])
-        if spec.smoothness == "torque":
-            m = robot.dof
-            rnea = robot.symbolic["inverse_dynamics"].map(len(blocks))
-            z = ca.MX.zeros(1, m)
-
-            def row(d, j):
-                return d[j, :] if j <= n else z
-
-            tau = rnea(*[ca.horzcat(*[row(d, j).T for _, d in blocks]) for j in range(3)])
-            scale = rules.torque_scale(robot.limits)
-            wv = ca.DM(np.array([[wq for wq, _ in blocks]]))
-            total = ca.sum2(wv * ca.sum1((tau / ca.DM(scale)) ** 2))
-        return total * dt
-
     # ---- numeric helpers every engine shares --------------------------------------------------
     @graph_property
-    def _residual_at_states(self) -> ca.Function:
-        """(QG (m, G), QDG (m, G), goal numbers) → the goals' residuals, stacked; sets
-        :attr:`angle_rows`."""
-        m, G = self.robot.dof, len(self.goals)
-        QG, QDG = ca.SX.sym("qg", m, G), ca.SX.sym("qdg", m, G)
-        GP = ca.SX.sym("gp", self.n_goal)
-        res, off, angles, n_res = [], 0, [], 0
-        for j, g in enumerate(self.goals):
-            res.append(g.residual(self.robot, QG[:, j], QDG[:, j], GP[off: off + g.n_params]))
-            off += g.n_params
-            if g.is_full:  # rows 3:6 of eq. (12) are Euler-angle differences
-                angles += [n_res + 3, n_res + 4, n_res + 5]
-            n_res += res[-1].numel()
-        self._angle_rows = np.array(angles, int)
-        return ca.Function("goal_residual", [QG, QDG, GP], [ca.vertcat(*res)])
+    def goal_loss(self) -> GoalLoss:
+        """The goals' loss, numeric (no symbolic build)."""
+        return GoalLoss(self.robot, self.goals, self.layout, self.spec.intervals)
 
     @property
     def angle_rows(self) -> np.ndarray:
         """Rows of the stacked residual that are Euler-angle differences (full exact goals)."""
-        self._residual_at_states  # noqa: B018 - built on first use, sets _angle_rows
-        return self._angle_rows
+        return self.goal_loss.angle_rows
 
     def loss(self, x: np.ndarray, p: np.ndarray) -> float:
         """Σ residual² of the goals at their times (eq. 12 for the paper's goal), every
         Euler-angle row compared modulo 2π; numeric (no symbolic build)."""
-        n, k, m = self.spec.order, self.spec.intervals, self.robot.dof
-        X0, gp, times, T = self.unpack(p)
-        Cx, Cu = time_maps(n, k, T / k, np.r_[T, times])
-        U = np.asarray(x, float).reshape(k, m)
-        D = np.einsum("rgc,cj->rgj", Cx, X0) + np.einsum("rgi,ij->rgj", Cu, U)
-        r = np.asarray(self._residual_at_states(D[0].T, D[1].T, gp)).ravel()
-        a = self.angle_rows
-        r[a] = (r[a] + np.pi) % (2 * np.pi) - np.pi
-        return float(r @ r)
-
-
-def gn_hessian(problem: Problem) -> ca.Function:
-    """Gauss–Newton Hessian of the Lagrangian: constraint curvature dropped; for the paper's
-    least-squares loss (eq. 12) 2 JᵣᵀJᵣ (+1e-8 I, as JᵣᵀJᵣ has rank 12 of k·m), for the
-    smoothness objectives their Hessian. With path constraints their rows' curvature
-    λᵀ∇²g is kept (the engine convexifies it): a tube is curved in joint space, and without
-    it sqpmethod crawls (200 iterations without converging on a 2 mm line)."""
-    x, p, f = problem.nlp["x"], problem.nlp["p"], problem.nlp["f"]
-    lam_f = ca.MX.sym("lam_f")
-    lam_g = ca.MX.sym("lam_g", problem.lbg.size)
-    if problem.spec.formulation == "paper":
-        Jr = ca.jacobian(problem.residual, x)
-        H = 2 * ca.mtimes(Jr.T, Jr) + 1e-8 * ca.DM.eye(problem.n_x)
-    else:
-        H = ca.hessian(f, x)[0]
-    if problem.paths is not None:
-        problem.nlp  # noqa: B018 - built on first use, sets _path_rows
-        i0, n = problem._path_rows
-        g = problem.nlp["g"][i0: i0 + n]
-        H = lam_f * H + ca.hessian(ca.dot(lam_g[i0: i0 + n], g), x)[0]
-        return ca.Function("nlp_hess_l", [x, p, lam_f, lam_g], [H],
-                           ["x", "p", "lam_f", "lam_g"], ["hess_gamma_x_x"])  # fmt: skip
-    return ca.Function("nlp_hess_l", [x, p, lam_f, lam_g], [lam_f * H],
-                       ["x", "p", "lam_f", "lam_g"], ["hess_gamma_x_x"])  # fmt: skip
+        return self.goal_loss(x, p)

@@ -143,3 +143,20 @@ PATH_MARGIN = 0.1
 #: the rows q^(r)(T) = 0 of end "smooth": r = 2 … n − 1
 def smooth_end_orders(spec) -> range:
     return range(2, spec.order)
+
+
+def limit_bounds(limits, spec, X0: np.ndarray | None,
+                 tau0: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+    """(lo, hi) of the limit rows at every constraint point, joint-major (joint, point): each
+    linear family, then the torque; with the start state X0 (order, dof) and its torque tau0
+    the first-interval rule relaxes them (None: a start inside every limit)."""
+    pt = point_times(spec)
+    lo, hi = [], []
+    for fam in limit_families(limits, spec):
+        r = int(fam.order)  # type: ignore[arg-type]  # the linear families have one
+        start = X0[r] if X0 is not None and r < spec.order else None
+        a, b = fam.bounds(pt, spec.intervals, start)
+        lo.append(a.T.ravel())
+        hi.append(b.T.ravel())
+    a, b = torque_family(limits, spec).bounds(pt, spec.intervals, tau0)
+    return np.concatenate(lo + [a.T.ravel()]), np.concatenate(hi + [b.T.ravel()])

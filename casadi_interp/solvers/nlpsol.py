@@ -13,7 +13,7 @@ import numpy as np
 
 from ..compiled.build import compiled_library
 from ..errors import CodegenError
-from ..nlp.problem import gn_hessian
+from ..nlp.hessian import gn_hessian
 from .base import SolveReport
 
 log = logging.getLogger(__name__)

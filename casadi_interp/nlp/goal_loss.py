@@ -1,0 +1,33 @@
+"""The goals' loss evaluated numerically, without the symbolic NLP (eq. 12 for the paper's
+goal): every engine's measure of how far a plan ends from its goals."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..motion.integrator import time_maps
+from ..robot.model import Robot
+from ..task.goal import GoalSpec
+from .layout import ParameterLayout
+from .transcription import goal_residual_function
+
+
+class GoalLoss:
+    """Σ residual² of the goals at their times, at (controls x, parameters p); the Euler-angle
+    rows (:attr:`angle_rows`) compared modulo 2π."""
+
+    def __init__(self, robot: Robot, goals: tuple[GoalSpec, ...], layout: ParameterLayout,
+                 intervals: int):  # fmt: skip
+        self.layout, self.intervals = layout, intervals
+        self.residual_fn, self.angle_rows = goal_residual_function(robot, goals, layout.n_goal)
+
+    def __call__(self, x: np.ndarray, p: np.ndarray) -> float:
+        n, k, m = self.layout.order, self.intervals, self.layout.dof
+        X0, gp, times, T = self.layout.unpack(p)
+        Cx, Cu = time_maps(n, k, T / k, np.r_[T, times])
+        U = np.asarray(x, float).reshape(k, m)
+        D = np.einsum("rgc,cj->rgj", Cx, X0) + np.einsum("rgi,ij->rgj", Cu, U)
+        r = np.asarray(self.residual_fn(D[0].T, D[1].T, gp)).ravel()
+        a = self.angle_rows
+        r[a] = (r[a] + np.pi) % (2 * np.pi) - np.pi
+        return float(r @ r)
