@@ -10,6 +10,7 @@ import pytest
 import casadi_interp as ci
 from casadi_interp._util import read_toml
 from casadi_interp.errors import InputError, ModelError
+from casadi_interp.results.serialize import robot_from_dict, robot_to_dict
 from casadi_interp.robot.dh import robot_from_toml_dict
 
 from .oracles import DATA as TEST_DATA
@@ -184,8 +185,6 @@ def test_plan_without_home_and_zero_outside_limits_asks_for_q0():
 
 
 def test_home_survives_the_result_json_round_trip():
-    from casadi_interp.results.result import robot_from_dict, robot_to_dict
-
     for name in ("panda", "ur5"):
         robot = ci.load_robot(name)
         again = robot_from_dict(robot_to_dict(robot))

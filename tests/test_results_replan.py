@@ -14,7 +14,8 @@ import pytest
 import casadi_interp as ci
 from casadi_interp import cli
 from casadi_interp.check import verify
-from casadi_interp.results.result import FORMAT_VERSION, result_from_dict, result_to_dict
+from casadi_interp.results.result import result_from_dict
+from casadi_interp.results.serialize import FORMAT_VERSION, result_to_dict
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 

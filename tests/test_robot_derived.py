@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import casadi_interp as ci
-from casadi_interp.results.result import robot_from_dict, robot_to_dict
+from casadi_interp.results.serialize import robot_from_dict, robot_to_dict
 from casadi_interp.robot.urdf import load_urdf
 
 from .oracles import UR5, pin_q, pin_v, pin_with_payload

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import casadi_interp as ci
-from casadi_interp.results.result import robot_from_dict, robot_to_dict
+from casadi_interp.results.serialize import robot_from_dict, robot_to_dict
 
 
 def test_with_limits_sets_broadcasts_and_keeps():

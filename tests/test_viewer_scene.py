@@ -12,7 +12,8 @@ import pytest
 import casadi_interp as ci
 from casadi_interp.collision import capsules_world
 from casadi_interp.errors import InputError
-from casadi_interp.results.result import result_from_dict, result_to_dict
+from casadi_interp.results.result import result_from_dict
+from casadi_interp.results.serialize import result_to_dict
 from casadi_interp.rotation import rpy_to_matrix
 from casadi_interp.viewer.scene import obstacle_dict, plan_scene, quat_xyzw, sample_count
 

@@ -1,8 +1,8 @@
 """What a batch's worker process receives and runs.
 
 Work travels in compact form: the robot as
-:func:`~casadi_interp.results.result.robot_to_dict` (plus its collision shapes), targets as
-:meth:`Target.to_dict`, results back as :func:`~casadi_interp.results.result.result_to_dict`;
+:func:`~casadi_interp.results.serialize.robot_to_dict` (plus its collision shapes), targets as
+:meth:`Target.to_dict`, results back as :func:`~casadi_interp.results.serialize.result_to_dict`;
 never pickled CasADi objects. Each worker process
 builds its :class:`Planner` once per robot fingerprint and options (``_WORKER_PLANNERS``).
 """
@@ -19,7 +19,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from ..planning.planner import Planner
-from ..results.result import result_to_dict, robot_from_dict, robot_to_dict
+from ..results.serialize import result_to_dict, robot_from_dict, robot_to_dict
 from ..robot.model import CollisionShape, Robot
 from ..task.target import JointTarget, Target, target_from_dict
 from .jobs import plan_one

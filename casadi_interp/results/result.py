@@ -1,12 +1,8 @@
-"""The outcome of a plan (:class:`PlanResult`), its summary, and JSON save/load.
-
-The JSON result format (``format_version`` 3; see docs/api.md): SI units throughout, floats
-round-trip exactly; a spliced plan stores its ``segments`` (t0, duration, start, controls each);
-version 1 (no ``format_version``) and 2 files still load."""
+"""The outcome of a plan (:class:`PlanResult`) and of each attempt (:class:`AttemptRecord`);
+saved and loaded through :mod:`.serialize` (the JSON form)."""
 
 from __future__ import annotations
 
-import json
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -15,23 +11,17 @@ from typing import Any
 
 import numpy as np
 
-from .._util import atomic_write, readonly
+from .._util import readonly
 from ..check.paths import PathViolation
 from ..check.verify import Violation
 from ..collision.checker import CollisionViolation
-from ..collision.tables import parse_workspace, workspace_table
-from ..errors import InputError
 from ..motion.segments import SegmentedTrajectory
 from ..motion.trajectory import Trajectory
-from ..robot.model import Joint, Limits, LinkInertia, Robot
-from ..task.paths import constraint_from_dict
-from ..task.target import JointTarget, Target, Waypoint, target_from_dict
+from ..robot.model import Robot
+from ..task.target import JointTarget, Target
 from ..viewer import write_html
-from . import export
+from . import export, serialize
 from .summary import one_line, short, summary_text
-
-SCHEMA = "casadi-interp-result/1"
-FORMAT_VERSION = 3
 
 
 class LazyMapping(Mapping):
@@ -174,7 +164,7 @@ class PlanResult:
 
     def save(self, path: str | Path) -> None:
         """Write the result as JSON (atomically); :func:`load_result` reads it back."""
-        save_result(self, path)
+        serialize.save_result(self, path)
 
     def to_csv(self, path: str | Path, rate: float = 1000.0) -> Path:
         """Write the ``trajectory.csv`` that ``--out`` writes (t, q, q̇, q̈, τ at ``rate`` [Hz],
@@ -208,164 +198,12 @@ class PlanResult:
         return one_line(self)
 
 
-def robot_to_dict(robot: Robot) -> dict:
-    return {
-        "name": robot.name,
-        "source": dict(robot.source),
-        "fingerprint": robot.fingerprint,
-        "joints": [
-            {"name": j.name, "kind": j.kind, "origin": j.origin.tolist(), "axis": j.axis.tolist()}
-            for j in robot.joints
-        ],  # fmt: skip
-        "links": [
-            {
-                "name": li.name,
-                "mass": li.mass,
-                "com": li.com.tolist(),
-                "inertia": li.inertia.tolist(),
-            }
-            for li in robot.links
-        ],  # fmt: skip
-        "limits": {
-            f: getattr(robot.limits, f).tolist()
-            for f in ("q_min", "q_max", "v_max", "tau_max", "a_max", "j_max")
-        },  # fmt: skip
-        "gravity": robot.gravity.tolist(),
-        "base": robot.base.tolist(),
-        "tool": robot.tool.tolist(),
-        "home": None if robot.home is None else robot.home.tolist(),
-        "collision_radii": list(robot.collision_radii),
-    }
-
-
-def robot_from_dict(d: dict) -> Robot:
-    joints = tuple(Joint(j["name"], j["kind"], j["origin"], j["axis"]) for j in d["joints"])
-    links = tuple(
-        LinkInertia(li["mass"], li["com"], li["inertia"], li["name"]) for li in d["links"]
-    )
-    lim = Limits(**{k: np.array(v, float) for k, v in d["limits"].items()},
-                 names=tuple(j.name for j in joints))  # fmt: skip
-    return Robot(d["name"], joints, links, lim, d["gravity"], d["base"], d["tool"],
-                 source=dict(d.get("source", {})), home=d.get("home"),
-                 collision_radii=tuple(d.get("collision_radii", ())))  # fmt: skip
-
-
-def result_to_dict(res: PlanResult) -> dict:
-    return {
-        "schema": SCHEMA,
-        "format_version": FORMAT_VERSION,
-        "success": res.success,
-        "status": res.status,
-        "loss": res.loss,
-        "iterations": res.iterations,
-        "solve_time": res.solve_time,
-        "build_time": res.build_time,
-        "loss_history": [float(x) for x in res.loss_history],
-        "controls": res.controls.tolist(),
-        "start": res.trajectory.start.tolist(),
-        "duration": res.trajectory.duration,
-        "segments": _segments_to_list(res.trajectory),
-        "target": None if res.target is None else res.target.to_dict(),
-        "problem": dict(res.problem),
-        "errors": dict(res.errors),
-        "max_ratio": dict(res.max_ratio),
-        "violations": [v.to_dict() for v in res.violations],
-        "attempts": [a.to_dict() for a in res.attempts],
-        "winner": res.winner,
-        "message": res.message,
-        "dense_samples": res.dense_samples,
-        "suggested_duration": res.suggested_duration,
-        "clearance": dict(res.clearance),
-        "extras": dict(res.extras),
-        "constraints": [c.to_dict() for c in res.constraints],
-        "constraint_report": _plain(res.constraint_report),
-        "via": [w.to_dict() for w in res.via],
-        "workspace": workspace_table(res.workspace),
-        "final_state": {"time": res.trajectory.duration,
-                        "q": res.trajectory.state(res.trajectory.duration)[0].tolist(),
-                        "qd": (res.trajectory.state(res.trajectory.duration)[1].tolist()
-                               if res.trajectory.order >= 2 else None)},
-        "robot": robot_to_dict(res.robot),
-    }
-
-
-def _segments_to_list(traj) -> list[dict] | None:
-    if not isinstance(traj, SegmentedTrajectory):
-        return None
-    return [{"t0": t0, "duration": s.duration, "start": s.start.tolist(),
-             "controls": s.controls.tolist()} for t0, s in traj.segments]  # fmt: skip
-
-
-def _trajectory_from_dict(d: Mapping, robot: Robot):
-    segs = d.get("segments")
-    if not segs:
-        return Trajectory(d["duration"], np.array(d["start"]), np.array(d["controls"]),
-                          robot=robot)  # fmt: skip
-    parts = [(g["t0"], Trajectory(g["duration"], np.array(g["start"]), np.array(g["controls"]),
-                                  robot=robot)) for g in segs]  # fmt: skip
-    return SegmentedTrajectory(parts, robot=robot)
-
-
-def save_result(res: PlanResult, path: str | Path) -> None:
-    atomic_write(path, json.dumps(result_to_dict(res), indent=1, default=_json_default))
-
-
-def _json_default(o):
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    if isinstance(o, np.generic):
-        return o.item()
-    return repr(o)
+def result_from_dict(d: Mapping, robot: Robot | None = None) -> PlanResult:
+    """The result of :func:`~.serialize.result_to_dict` (``robot``: reuse this one instead of
+    rebuilding it from ``d["robot"]``); the trajectory is rebuilt exactly."""
+    return PlanResult(**serialize.result_fields(d, robot))
 
 
 def load_result(path: str | Path) -> PlanResult:
     """Read a result written by ``PlanResult.save``; the trajectory is rebuilt exactly."""
-    p = Path(path)
-    try:
-        d = json.loads(p.read_text())
-    except OSError as e:
-        raise InputError(f"result file {str(p)!r}: cannot read ({e.strerror})") from e
-    except json.JSONDecodeError as e:
-        raise InputError(f"result file {str(p)!r}: not valid JSON ({e})") from e
-    if not isinstance(d, dict) or d.get("schema") != SCHEMA:
-        raise InputError(f"result file {str(p)!r}: not a casadi-interp result (schema {SCHEMA})")
-    return result_from_dict(d)
-
-
-def _plain(m: Mapping) -> dict:
-    return {k: _plain(v) if isinstance(v, Mapping) else v for k, v in m.items()}
-
-
-def _violation_from_dict(v: Mapping) -> Violation | CollisionViolation | PathViolation:
-    """A limit's violation, a collision's (its dict names ``body_a``) or a path constraint's
-    (``constraint``)."""
-    if "body_a" in v:
-        return CollisionViolation(**v)
-    if "constraint" in v:
-        return PathViolation(**v)
-    return Violation(**v)
-
-
-def result_from_dict(d: Mapping, robot: Robot | None = None) -> PlanResult:
-    """The result of :func:`result_to_dict` (``robot``: reuse this one instead of rebuilding
-    it from ``d["robot"]``); the trajectory is rebuilt exactly."""
-    robot = robot_from_dict(d["robot"]) if robot is None else robot
-    traj = _trajectory_from_dict(d, robot)
-    tgt = d.get("target")
-    return PlanResult(
-        success=d["success"], status=d["status"],
-        violations=tuple(_violation_from_dict(v) for v in d["violations"]), loss=d["loss"],
-        iterations=d["iterations"], solve_time=d["solve_time"], build_time=d["build_time"],
-        loss_history=np.array(d["loss_history"], float), controls=np.array(d["controls"], float),
-        trajectory=traj, target=None if tgt is None else target_from_dict(tgt), robot=robot,
-        problem=d["problem"], errors=d["errors"], max_ratio=d["max_ratio"],
-        attempts=tuple(AttemptRecord.from_dict(a) for a in d["attempts"]),
-        winner=d.get("winner", d.get("extras", {}).get("attempt", "")),
-        message=d.get("message", ""), dense_samples=int(d.get("dense_samples", 0)),
-        suggested_duration=d.get("suggested_duration"), clearance=d.get("clearance", {}),
-        extras=d.get("extras", {}),
-        constraints=tuple(constraint_from_dict(c) for c in d.get("constraints", ())),
-        constraint_report=d.get("constraint_report", {}),
-        via=tuple(Waypoint.from_dict(w) for w in d.get("via", ())),
-        workspace=parse_workspace(d.get("workspace", {}), "result file: workspace"),
-    )  # fmt: skip
+    return result_from_dict(serialize.read_result_file(path))
