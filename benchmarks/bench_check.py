@@ -42,7 +42,7 @@ import yardstick  # noqa: E402
 import casadi_interp as ci  # noqa: E402
 from casadi_interp.check import verify  # noqa: E402
 from casadi_interp.check.workspace import dense_check  # noqa: E402
-from casadi_interp.collision import checker as _checker  # noqa: E402
+from casadi_interp.collision import kernels  # noqa: E402
 from casadi_interp.collision.smooth import obstacle_groups  # noqa: E402
 from casadi_interp.planning import outcome  # noqa: E402
 from casadi_interp.task.goal import goal_errors  # noqa: E402
@@ -206,7 +206,8 @@ def _old_link_frames(robot, Q):
 
 
 def _old_rows(robot, model, Q, obstacles, floor, self_collision):
-    """cf12bfe's collision.checker._rows (index lists rebuilt on every call)."""
+    """cf12bfe's collision.checker._rows (index lists rebuilt on every call; now
+    collision.pair_rows.pair_rows)."""
     groups = obstacle_groups(model, obstacles, floor)
     owner = np.array([i for i, caps in enumerate(model.capsules) for _ in caps])
     r = np.array([c.radius for cs in model.capsules for c in cs])
@@ -228,7 +229,7 @@ def _old_rows(robot, model, Q, obstacles, floor, self_collision):
     for key, ob in groups:
         ks = np.array([k for k in range(len(r)) if model.links[owner[k]] not in ob.exempt])
         if ks.size:
-            uniq, d = least(_checker._obstacle_distance(Aw[:, ks], Bw[:, ks], r[ks], ob),
+            uniq, d = least(kernels.obstacle_distances(Aw[:, ks], Bw[:, ks], r[ks], ob),
                             owner[ks])  # fmt: skip
             out += [(key, model.links[u], key, d[row]) for row, u in enumerate(uniq)]
     if self_collision:
@@ -242,7 +243,7 @@ def _old_rows(robot, model, Q, obstacles, floor, self_collision):
                     pid.append(n)
         if pid:
             k1, k2 = np.array(k1_list), np.array(k2_list)
-            d = _checker._segment_distance(Aw[:, k1], Bw[:, k1], Aw[:, k2], Bw[:, k2])
+            d = kernels.segment_distances(Aw[:, k1], Bw[:, k1], Aw[:, k2], Bw[:, k2])
             d -= (r[k1] + r[k2])[:, None]
             uniq, d = least(d, pid)
             for row, n in enumerate(uniq):

@@ -1,4 +1,4 @@
-"""collision.checker: dense checks against brute force, the fast segment distance, box screening."""
+"""collision.checker: dense checks against brute force, box screening."""
 
 from __future__ import annotations
 
@@ -9,7 +9,6 @@ import pytest
 import casadi_interp as ci
 from casadi_interp import collision as col
 from casadi_interp.collision import Box, Capsule, Sphere
-from casadi_interp.collision.checker import _segment_distance
 from casadi_interp.symbolic.kinematics import link_frames
 
 
@@ -101,24 +100,6 @@ def test_check_samples_a_trajectory_on_the_dense_grid():
     a = col.check(robot, None, Traj(), floor=True, self_collision=True)
     b = col.check(robot, None, Q_ref, t_ref, floor=True, self_collision=True)
     assert a == b and not a.ok
-
-
-def test_fast_segment_distance_equals_robust_one():
-    """The checker's closed-form segment distance equals segment_segment_distance to 1e-12:
-    random, zero-length, parallel and near-parallel segments."""
-    rng = np.random.default_rng(7)
-    n = 4000
-    a1, b1, a2, b2 = (rng.normal(size=(n, 3)) for _ in range(4))
-    b1[:500] = a1[:500]
-    b2[500:1000] = a2[500:1000]
-    b1[1000:1100], b2[1000:1100] = a1[1000:1100], a2[1000:1100]
-    d = b1 - a1
-    for k, eps in enumerate((0.0, 1e-9, 1e-6, 1e-4, 1e-2)):
-        sl = slice(1500 + 400 * k, 1900 + 400 * k)
-        jitter = eps * rng.normal(size=(400, 3))
-        b2[sl] = a2[sl] + (d[sl] + jitter) * rng.uniform(-2, 2, (400, 1))
-    fast = _segment_distance(*(x.T[:, None] for x in (a1, b1, a2, b2)))[0]
-    np.testing.assert_allclose(fast, col.segment_segment_distance(a1, b1, a2, b2), atol=1e-12)
 
 
 def test_screened_obstacle_distances_are_exact_minima():

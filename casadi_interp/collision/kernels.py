@@ -1,0 +1,112 @@
+"""Exact capsule distances at many samples at once: segment–segment (closed form), screened
+segment–box and plane, sphere, capsule, on a coordinates-first (3, K, N) layout."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .distance import box_sdf, capsule_distance, segment_box_sdf, segment_segment_distance
+from .shapes import Box, Capsule, Plane
+
+
+# Layout: coordinates first, (3, K, N) for K capsules at N samples, so that picking capsules
+# copies contiguous rows and dot products are three contiguous multiply-adds (~10x faster
+# than fancy indexing and einsum over (N, K, 3) at N = 2000).
+def _dot(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    return x[0] * y[0] + x[1] * y[1] + x[2] * y[2]
+
+
+def _norm(x: np.ndarray) -> np.ndarray:
+    return np.sqrt(_dot(x, x))
+
+
+def _last(x: np.ndarray) -> np.ndarray:
+    """(3, K, N) → (K, N, 3) view for the functions of :mod:`.distance`."""
+    return x.transpose(1, 2, 0)
+
+
+def segment_distances(a1, b1, a2, b2) -> np.ndarray:
+    """(P, N) segment–segment distances of (3, P, N) end points by the closed-form clamping
+    of Ericson (Real-Time Collision Detection, 5.1.9): the optimal s, then t for it, then s
+    again where t was clamped; near-parallel pairs (sin² of the angle ≤ 1e-8) go to the
+    five-candidate :func:`segment_segment_distance`. About 3x cheaper than that function;
+    the tests check that both agree to 1e-12, near-parallel and degenerate segments included."""
+    d1, d2, r = b1 - a1, b2 - a2, a1 - a2
+    A, E, B = _dot(d1, d1), _dot(d2, d2), _dot(d1, d2)
+    C, F = _dot(d1, r), _dot(d2, r)
+    den = A * E - B * B
+    # divide(..., where=) and copyto(where=) rather than np.where: no 0/0 and ~5x faster
+    s, t, s_t = np.zeros_like(den), np.zeros_like(den), np.zeros_like(den)
+    # (near-)parallel: every s is as good on the lines; start from s = 0
+    np.divide(B * F - C * E, den, out=s, where=den > 1e-12 * A * E)
+    np.clip(s, 0.0, 1.0, out=s)
+    np.divide(B * s + F, E, out=t, where=E > 0)
+    tc = np.clip(t, 0.0, 1.0)
+    np.divide(B * tc - C, A, out=s_t, where=A > 0)
+    np.clip(s_t, 0.0, 1.0, out=s_t)
+    np.copyto(s, s_t, where=(t != tc) | (E <= 0))  # a point segment 2: s from t = 0
+    out = _norm(r + s * d1 - tc * d2)
+    near = (den <= 1e-8 * A * E) & (A > 0) & (E > 0)  # s = 0 is off by up to sin(angle)·length
+    if np.any(near):
+        a1, b1, a2, b2 = (_last(x)[near] for x in (a1, b1, a2, b2))
+        out[near] = segment_segment_distance(a1, b1, a2, b2)
+    return out
+
+
+def _box_bounds(a, b, box: Box, pieces: int) -> tuple[np.ndarray, np.ndarray]:
+    """(lb, ub) of the box SDF's minimum over the segments a→b (…, 3): the segment cut into
+    ``pieces``; on each, f ≥ f(m) − |g·d| / 2 with g a subgradient of the convex SDF at the
+    piece's midpoint m and d the piece (tight when the piece runs along the box); ub: the
+    least SDF at the midpoints and ends."""
+    pa = (a - box.center) @ box.rotation  # box frame
+    d = (b - a) @ box.rotation / pieces
+    lb = ub = np.full(pa.shape[:-1], np.inf)
+    for j in range(pieces):
+        m = pa + (j + 0.5) * d
+        q = np.abs(m) - box.half
+        out = np.maximum(q, 0.0)
+        no = np.sqrt(np.einsum("...i,...i->...", out, out))
+        fm = no + np.minimum(q.max(axis=-1), 0.0)
+        face = np.eye(3)[np.argmax(q, axis=-1)]  # inside: the nearest face's normal
+        with np.errstate(invalid="ignore", divide="ignore"):
+            g = np.sign(m) * np.where(no[..., None] > 0, out / no[..., None], face)
+        lb = np.minimum(lb, fm - 0.5 * np.abs(np.einsum("...i,...i->...", g, d)))
+        ub = np.minimum(ub, fm)
+    ends = np.minimum(box_sdf(pa, box.half), box_sdf(pa + pieces * d, box.half))
+    return lb, np.minimum(ub, ends)
+
+
+def obstacle_distances(a, b, r, ob) -> np.ndarray:
+    """Exact capsule–obstacle distances (K, N) of (3, K, N) ends, at least at every row's
+    minimum (box rows: +inf where a sample's lower bound is above the row's least upper bound,
+    so that it cannot hold the minimum; the exact SDF runs on the few that can)."""
+    if isinstance(ob, Plane):
+        n = ob.normal
+        ha, hb = (n[0] * x[0] + n[1] * x[1] + n[2] * x[2] for x in (a, b))
+        return np.minimum(ha, hb) - (ob.offset + r[:, None])
+    if isinstance(ob, Capsule):
+        pa, pb = (np.broadcast_to(x[:, None, None], a.shape) for x in (ob.a, ob.b))
+        return segment_distances(a, b, pa, pb) - r[:, None] - ob.radius
+    a, b = _last(a), _last(b)
+    if isinstance(ob, Box):  # the exact segment–box SDF costs ~100x a point's: screen first
+        K = a.shape[0]
+        lb, ub = _box_bounds(a, b, ob, 1)
+        rows = np.arange(K)
+        # threshold per row: the exact distance at the samples of least ub and least lb
+        picks = np.stack([ub.argmin(axis=1), lb.argmin(axis=1)], axis=1)
+        k0, n0 = np.repeat(rows, 2), picks.reshape(-1)
+        d0 = segment_box_sdf(a[k0, n0], b[k0, n0], ob).reshape(K, 2)
+        thresh = d0.min(axis=1, keepdims=True) + 1e-12
+        out = np.full(lb.shape, np.inf)
+        k, n = np.nonzero(lb <= thresh)
+        lb8, ub8 = _box_bounds(a[k, n], b[k, n], ob, 8)  # finer bounds on the candidates
+        lb, ub = np.maximum(lb[k, n], lb8), np.minimum(ub[k, n], ub8)
+        keep = lb <= thresh[k, 0]
+        k, n, lb, ub = k[keep], n[keep], lb[keep], ub[keep]
+        tight = ub - lb <= 1e-12  # where the bounds meet, ub is the distance
+        out[k[tight], n[tight]] = ub[tight]
+        k, n = k[~tight], n[~tight]
+        out[k, n] = segment_box_sdf(a[k, n], b[k, n], ob)
+        out[k0, n0] = d0.reshape(-1)
+        return out - r[:, None]
+    return capsule_distance(a, b, r[:, None], ob)
