@@ -45,8 +45,9 @@ from .robot import (
     robot_from_dh,
 )
 from .solvers import SolveReport, list_solvers
+from .task.paper import paper_target
 from .task.paths import KeepAxis, LinePath, MaxTcpAcceleration, MaxTcpSpeed, TcpBox
-from .task.target import JointTarget, Target, Waypoint, paper_target
+from .task.target import JointTarget, Target, Waypoint
 
 __version__ = "0.1.0"
 

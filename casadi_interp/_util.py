@@ -139,6 +139,29 @@ def finite_vec3(value: Any, what: str, error: type[CasadiInterpError] = InputErr
     return a
 
 
+def as_rotation(R: Any, what: str, error: type[CasadiInterpError] = InputError) -> np.ndarray:
+    """A 3x3 rotation matrix as float, checked (R Rᵀ = I to 1e-6, det +1) and made exactly
+    orthonormal (kept bit for bit when it is to round-off); ``error`` names the failure."""
+    try:
+        R = np.asarray(R, dtype=float)
+    except (TypeError, ValueError) as e:
+        raise error(f"{what}: expected a 3x3 rotation matrix, got {R!r}") from e
+    if R.shape != (3, 3):
+        raise error(f"{what}: expected a 3x3 rotation matrix, got shape {R.shape}")
+    if not np.all(np.isfinite(R)):
+        raise error(f"{what}: matrix has non-finite entries")
+    err = np.abs(R @ R.T - np.eye(3)).max()
+    if err > 1e-6 or np.linalg.det(R) < 0:
+        raise error(
+            f"{what}: not a rotation matrix (|R Rᵀ − I| = {err:.3g}, det = {np.linalg.det(R):.6g});"
+            " need R Rᵀ = I and det R = +1"
+        )
+    if err <= 1e-14:  # orthonormal to round-off already: kept bit for bit (a saved or sent
+        return R.copy()  # target rebuilds exactly, and so does its plan)
+    U, _, Vt = np.linalg.svd(R)  # remove round-off so the target is exactly orthonormal
+    return U @ Vt
+
+
 def as_array(value: Any, shape: tuple[int, ...], what: str,
              error: type[CasadiInterpError] = InputError) -> np.ndarray:  # fmt: skip
     """``value`` as a float array of exactly ``shape``; otherwise ``error`` naming ``what``."""

@@ -8,7 +8,7 @@ from scipy.spatial.transform import Rotation
 
 import casadi_interp as ci
 from casadi_interp.rotation import euler_to_matrix, matrix_to_quat, quat_to_matrix, rpy_to_matrix
-from casadi_interp.task.target import EULER_SEQS
+from casadi_interp.task.orientation import EULER_SEQS
 
 PROPER = ("ZYZ", "XYX", "zxz", "yxy")
 

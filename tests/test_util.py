@@ -9,7 +9,15 @@ import pytest
 
 import casadi_interp as ci
 from casadi_interp import Target, UnitsWarning
-from casadi_interp._util import as_array, as_number, atomic_write, finite_vec3, read_toml, readonly
+from casadi_interp._util import (
+    as_array,
+    as_number,
+    as_rotation,
+    atomic_write,
+    finite_vec3,
+    read_toml,
+    readonly,
+)
 from casadi_interp.errors import InputError, ModelError
 from casadi_interp.problem_file.load import load_problem
 
@@ -191,3 +199,18 @@ def test_graph_property_builds_once_under_the_graph_lock_from_many_threads():
         t.join()
     assert calls == [True] and len(got) == 10 and all(g is got[0] for g in got)
     assert Lazy.graph.name == "graph" and lazy.graph is got[0]
+
+
+def test_as_rotation_reorthonormalises_and_names_the_error_class():
+    """A rotation off by 1e-9 comes back exactly orthonormal (SVD), one exact to round-off
+    bit for bit; a reflection or a wrong shape raises the given error class."""
+    c, s_ = np.cos(0.3), np.sin(0.3)
+    R = np.array([[c, -s_, 0.0], [s_, c, 0.0], [0.0, 0.0, 1.0]])
+    off = as_rotation(R + 1e-9, "R")
+    np.testing.assert_allclose(off @ off.T, np.eye(3), atol=1e-15)
+    np.testing.assert_allclose(off, R, atol=1e-8)
+    np.testing.assert_array_equal(as_rotation(R, "R"), R)
+    with pytest.raises(ModelError, match=r"tool: not a rotation matrix"):
+        as_rotation(np.diag([1.0, -1.0, 1.0]), "tool", ModelError)
+    with pytest.raises(InputError, match=r"R: expected a 3x3 rotation matrix, got shape \(2, 2\)"):
+        as_rotation(np.eye(2), "R")

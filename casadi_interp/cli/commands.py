@@ -12,7 +12,8 @@ from ..results.export import write_outputs
 from ..results.replan import splice
 from ..results.result import load_result
 from ..robot import load_robot
-from ..task.target import Waypoint, paper_target
+from ..task.paper import paper_target
+from ..task.target import Waypoint
 from ..viewer import scene_html
 from .cmd_batch import cmd_batch, cmd_reachmap, parse_grid
 from .cmd_codegen import cmd_cache, cmd_codegen

@@ -9,7 +9,7 @@ from .. import __version__
 from ..nlp.spec import FORMULATIONS, SMOOTHNESS
 from ..results.export import OUTPUTS
 from ..solvers import list_solvers
-from ..task.target import EULER_SEQS
+from ..task.orientation import EULER_SEQS
 
 PROG = "casadi-interp"
 

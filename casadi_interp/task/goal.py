@@ -27,7 +27,8 @@ import casadi as ca
 import numpy as np
 
 from ..errors import TargetError
-from .target import JointTarget, Target, paper_euler
+from .paper import paper_euler
+from .target import JointTarget, Target
 
 #: layout of the parameter vector of one goal: p, R (row-major), v, ω, a, e₁, e₂, tolerances
 _P, _R, _V, _W, _A, _E1, _E2, _TOL = (slice(0, 3), slice(3, 12), slice(12, 15), slice(15, 18),

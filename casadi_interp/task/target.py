@@ -1,4 +1,5 @@
-"""Task-space targets: flange pose and twist at T, and the paper's Euler angles (Table IV)."""
+"""Task-space targets: a flange pose and twist (:class:`Target`) or a joint configuration
+(:class:`JointTarget`) at T or at a via-point (:class:`Waypoint`), and whether one is in reach."""
 
 from __future__ import annotations
 
@@ -8,11 +9,9 @@ from typing import Any
 
 import numpy as np
 
-from .._util import as_number, check_angles, check_position, finite_vec3, readonly
+from .._util import as_number, as_rotation, check_position, finite_vec3, readonly
 from ..errors import TargetError
-from ..rotation import euler_to_matrix, quat_to_matrix, rpy_to_matrix
-
-EULER_SEQS = ("XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX", "xyz", "xzy", "yxz", "yzx", "zxy", "zyx")
+from .orientation import orientation_matrix
 
 
 def _vec3(value: Any, what: str) -> np.ndarray:
@@ -20,24 +19,7 @@ def _vec3(value: Any, what: str) -> np.ndarray:
 
 
 def _rotation(R: Any, what: str = "orientation") -> np.ndarray:
-    try:
-        R = np.asarray(R, dtype=float)
-    except (TypeError, ValueError) as e:
-        raise TargetError(f"{what}: expected a 3x3 rotation matrix, got {R!r}") from e
-    if R.shape != (3, 3):
-        raise TargetError(f"{what}: expected a 3x3 rotation matrix, got shape {R.shape}")
-    if not np.all(np.isfinite(R)):
-        raise TargetError(f"{what}: matrix has non-finite entries")
-    err = np.abs(R @ R.T - np.eye(3)).max()
-    if err > 1e-6 or np.linalg.det(R) < 0:
-        raise TargetError(
-            f"{what}: not a rotation matrix (|R Rᵀ − I| = {err:.3g}, det = {np.linalg.det(R):.6g});"
-            " need R Rᵀ = I and det R = +1"
-        )
-    if err <= 1e-14:  # orthonormal to round-off already: kept bit for bit (a saved or sent
-        return R.copy()  # target rebuilds exactly, and so does its plan)
-    U, _, Vt = np.linalg.svd(R)  # remove round-off so the target is exactly orthonormal
-    return U @ Vt
+    return as_rotation(R, what, TargetError)
 
 
 _DEFAULT: Any = object()  # "not given" (None means "free")
@@ -94,32 +76,8 @@ class Target:
     def __post_init__(self, rpy, euler, euler_seq, quat):
         object.__setattr__(self, "velocities_given", (self.linear_velocity is not _DEFAULT,
                                                       self.angular_velocity is not _DEFAULT))
-        given = [k for k, v in (("orientation", self.orientation), ("rpy", rpy),
-                                ("euler", euler), ("quat", quat), ("axis", self.axis))
-                 if v is not None]  # fmt: skip
-        if len(given) > 1:
-            raise TargetError(f"give the orientation once (one of orientation, rpy, euler, quat,"
-                              f" axis); got {given}")  # fmt: skip
-        R: np.ndarray | None
-        if rpy is not None:
-            check_angles(_vec3(rpy, "rpy"), "rpy")
-            R = rpy_to_matrix(_vec3(rpy, "rpy"))
-        elif euler is not None:
-            if euler_seq not in EULER_SEQS:
-                raise TargetError(f"euler_seq: {euler_seq!r} is not valid; valid: {EULER_SEQS}")
-            check_angles(_vec3(euler, "euler"), "euler")
-            R = euler_to_matrix(euler_seq, _vec3(euler, "euler"))
-        elif quat is not None:
-            qa = np.asarray(quat, dtype=float)
-            if qa.shape != (4,) or not np.all(np.isfinite(qa)):
-                raise TargetError(f"quat: expected 4 finite numbers (w, x, y, z), got {quat!r}")
-            nq = np.linalg.norm(qa)
-            if nq < 1e-9:
-                raise TargetError(f"quat: {qa.tolist()} has zero norm; need a unit quaternion")
-            R = quat_to_matrix(qa / nq)
-        else:
-            R = self.orientation
-        object.__setattr__(self, "orientation", None if R is None else readonly(_rotation(R)))
+        R = orientation_matrix(self.orientation, rpy, euler, euler_seq, quat, self.axis)
+        object.__setattr__(self, "orientation", None if R is None else readonly(R))
         object.__setattr__(self, "position", readonly(_vec3(self.position, "position")))
         check_position(self.position, "position")
         if self.axis is not None:
@@ -297,27 +255,6 @@ class Waypoint:
     @classmethod
     def from_dict(cls, d: dict) -> Waypoint:
         return cls(d["time"], target_from_dict(d["target"]))
-
-
-def paper_target() -> Target:
-    """Table IV of the paper, with the Euler convention of the errata (item 4):
-    R = Rx(0.0382) Ry(−0.3131) Rz(−1.9557)."""
-    return Target(
-        position=np.array([-0.0813, 0.2866, 0.1322]),
-        euler=(0.0382, -0.3131, -1.9557),
-        euler_seq="XYZ",
-        linear_velocity=[-0.1532, 0.1648, 0.1582],
-        angular_velocity=[0.1769, 0.0309, 0.0487],
-    )
-
-
-def paper_euler(R, atan2=np.arctan2, sqrt=np.sqrt):
-    """The paper's pose angles (roll, pitch, yaw) of R = Rx(roll) Ry(pitch) Rz(yaw), errata
-    item 4. Pass casadi's atan2/sqrt to build a graph."""
-    roll = atan2(-R[1, 2], R[2, 2])
-    pitch = atan2(R[0, 2], sqrt(R[1, 2] ** 2 + R[2, 2] ** 2))
-    yaw = atan2(-R[0, 1], R[0, 0])
-    return roll, pitch, yaw
 
 
 def reach_radius(robot) -> tuple[np.ndarray, float]:
