@@ -1,4 +1,5 @@
-"""Exact discretisation of n-th order joint integrator chains (paper eqs. 1-11)."""
+"""Exact discretisation of one joint's n-th order integrator chain (paper eqs. 1-4) and the maps
+of eq. (9) at any time and at the constraint points (several joints: :mod:`.lifted`)."""
 
 from __future__ import annotations
 
@@ -13,10 +14,9 @@ import numpy as np
 from ..errors import InputError
 
 __all__ = [
-    "block_diagonal",
-    "knot_states",
-    "lifted_maps",
+    "point_maps",
     "taylor_matrices",
+    "time_maps",
     "transition_matrices",
 ]
 
@@ -26,7 +26,7 @@ Symbolic = ca.SX | ca.MX
 # --------------------------------------------------------------------------- validation helpers
 
 
-def _check_positive_int(value: Any, name: str) -> int:
+def check_positive_int(value: Any, name: str) -> int:
     """Return ``value`` as an ``int`` if it is an integer >= 1, else raise InputError."""
     if isinstance(value, bool) or not isinstance(value, numbers.Integral) or int(value) < 1:
         raise InputError(f"{name} must be an integer >= 1, got {value!r}")
@@ -113,7 +113,7 @@ def taylor_matrices(order: int, s: Any) -> tuple[Any, Any]:
     Raises:
         InputError: ``order`` is not an integer >= 1 or ``s`` is not a finite scalar.
     """
-    n = _check_positive_int(order, "order")
+    n = check_positive_int(order, "order")
     s = _as_scalar(s, "s")
     inv_fact = [1.0 / math.factorial(p) for p in range(n + 1)]
 
@@ -165,108 +165,11 @@ def transition_matrices(order: int, dt: Any) -> tuple[Any, Any]:
     Raises:
         InputError: ``order`` is not an integer >= 1, or a numeric ``dt`` is not finite and > 0.
     """
-    n = _check_positive_int(order, "order")
+    n = check_positive_int(order, "order")
     if not isinstance(dt, (ca.SX, ca.MX)):
         dt = check_dt(dt)
     e_mat, f_vec = taylor_matrices(n, dt)
     return e_mat[:n, :], f_vec[:n]
-
-
-# --------------------------------------------------------------------------- several joints
-
-
-def block_diagonal(order: int, dof: int, dt: float) -> tuple[np.ndarray, np.ndarray]:
-    """Block-diagonal transition of ``dof`` joints, eqs. (6)-(7).
-
-    The stacked state uses the paper ordering ``X = [x_joint1; x_joint2; ...]`` (each ``x_joint``
-    is ``[q, q', ..., q^(n-1)]``) and ``U = [u_joint1; ...; u_jointm]``, so that
-    ``X_{i+1} = AA X_i + BB U_i`` (eq. 5).
-
-    Args:
-        order: chain order n >= 1.
-        dof: number of joints m >= 1.
-        dt: interval length [s], finite and > 0.
-
-    Returns:
-        ``AA`` of shape (m*n, m*n) and ``BB`` of shape (m*n, m).
-
-    Raises:
-        InputError: on a non-integer or < 1 ``order``/``dof`` or a bad ``dt``.
-    """
-    n = _check_positive_int(order, "order")
-    m = _check_positive_int(dof, "dof")
-    a_mat, b_vec = transition_matrices(n, check_dt(dt))
-    eye = np.eye(m)
-    return np.kron(eye, a_mat), np.kron(eye, b_vec.reshape(n, 1))
-
-
-def lifted_maps(order: int, dof: int, intervals: int, dt: float) -> tuple[np.ndarray, np.ndarray]:
-    """Lifted (batch) dynamics ``[X_1; ...; X_k] = Mcal X_0 + Ncal [U_0; ...; U_{k-1}]``, eqs. 9-11.
-
-    ``Mcal = [AA; AA^2; ...; AA^k]`` (eq. 10) and ``Ncal`` is lower block-triangular with block
-    ``(i, j) = AA^(i-j) BB`` for ``j <= i`` (eq. 11), where ``AA, BB`` are from
-    :func:`block_diagonal` (paper ordering).
-
-    Args:
-        order: chain order n >= 1.
-        dof: number of joints m >= 1.
-        intervals: number of control intervals k >= 1.
-        dt: interval length [s], finite and > 0.
-
-    Returns:
-        ``Mcal`` of shape (k*m*n, m*n) and ``Ncal`` of shape (k*m*n, k*m).
-
-    Raises:
-        InputError: on bad ``order``, ``dof``, ``intervals`` or ``dt``.
-    """
-    n = _check_positive_int(order, "order")
-    m = _check_positive_int(dof, "dof")
-    k = _check_positive_int(intervals, "intervals")
-    aa, bb = block_diagonal(n, m, dt)
-    size = m * n
-    powers = [np.eye(size)]
-    for _ in range(k):
-        powers.append(aa @ powers[-1])
-    m_cal = np.vstack(powers[1:])
-    pb = [p @ bb for p in powers[:k]]  # AA^p BB, p = 0..k-1
-    n_cal = np.zeros((k * size, k * m))
-    for i in range(k):
-        for j in range(i + 1):
-            n_cal[i * size : (i + 1) * size, j * m : (j + 1) * m] = pb[i - j]
-    return m_cal, n_cal
-
-
-def knot_states(start: Any, controls: Any, dt: float) -> np.ndarray:
-    """States at every knot ``t_i = i dt`` by stepping eq. (5), vectorised over joints.
-
-    Args:
-        start: initial state, shape (n, m); row r holds the r-th derivative of all m joints.
-        controls: piecewise-constant controls ``u_i = q^(n)``, shape (k, m).
-        dt: interval length [s], finite and > 0.
-
-    Returns:
-        Array of shape (k+1, n, m); entry ``[i]`` is the state at ``t_i`` (``[0]`` is ``start``).
-        Equal to the lifted map of eqs. (9)-(11) rearranged.
-
-    Raises:
-        InputError: on non-2-D/non-finite inputs, mismatched joint counts, k = 0, or a bad ``dt``.
-    """
-    x0 = as_finite_matrix(start, "start")
-    u = as_finite_matrix(controls, "controls")
-    step = check_dt(dt)
-    n, m = x0.shape
-    if n < 1 or m < 1:
-        raise InputError(f"start must have shape (order >= 1, dof >= 1), got {x0.shape}")
-    if u.shape[0] < 1 or u.shape[1] != m:
-        raise InputError(
-            f"controls must have shape (intervals >= 1, dof={m}) to match start, got {u.shape}"
-        )
-    a_mat, b_vec = transition_matrices(n, step)
-    out = np.empty((u.shape[0] + 1, n, m))
-    out[0] = x0
-    for i in range(u.shape[0]):
-        out[i + 1] = a_mat @ out[i] + b_vec[:, None] * u[i]
-    return out
 
 
 # ---- the maps of eq. (9) at arbitrary times and at constraint points (the dense SQP's) ----

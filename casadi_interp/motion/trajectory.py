@@ -14,7 +14,8 @@ import casadi as ca
 import numpy as np
 
 from ..errors import InputError
-from .integrator import as_finite_matrix, check_dt, knot_states
+from .integrator import as_finite_matrix, check_dt
+from .lifted import knot_states
 from .segments import Derivatives, SegmentedTrajectory, clip_times, splice_trajectories
 
 __all__ = ["Trajectory"]
