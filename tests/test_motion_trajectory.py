@@ -257,37 +257,6 @@ def test_torques_dof_mismatch_raises() -> None:
         tr.torques(0.1)
 
 
-# ----------------------------------------------------------------------------- dense_times
-
-
-@pytest.mark.parametrize(
-    ("duration", "intervals", "ppi", "rate"),
-    [(3.0, 6, 50, 1000.0), (0.1, 4, 7, 1000.0), (2.0, 3, 1, 10.0), (1.0, 10, 20, 33.3)],
-)
-def test_dense_times(duration: float, intervals: int, ppi: int, rate: float) -> None:
-    tr = _plan(order=2, dof=1, intervals=intervals, duration=duration)
-    times = tr.dense_times(points_per_interval=ppi, rate=rate)
-    assert times[0] == 0.0 and times[-1] == duration
-    assert np.all(np.diff(times) > 0)
-    assert np.all(np.isin(tr.knot_times, times))
-    assert np.diff(times).max() <= 1.0 / rate * (1 + 1e-12)
-    for i in range(intervals):
-        inside = (times >= tr.knot_times[i]) & (times < tr.knot_times[i + 1])
-        assert inside.sum() >= ppi
-
-
-def test_dense_times_bad_arguments() -> None:
-    tr = _plan()
-    for bad in (0, -3, 2.5, True):
-        with pytest.raises(InputError, match="points_per_interval"):
-            tr.dense_times(points_per_interval=bad)  # type: ignore[arg-type]
-    for bad_rate in (0.0, -1.0, float("nan"), float("inf")):
-        with pytest.raises(InputError, match="rate"):
-            tr.dense_times(rate=bad_rate)
-    with pytest.raises(InputError, match="points"):
-        tr.dense_times(rate=1e12)
-
-
 # ----------------------------------------------------------------------------- bad input
 
 

@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import bisect
 import dataclasses
-import math
-import numbers
 from collections import OrderedDict
 from dataclasses import dataclass, field
 from typing import Any
@@ -14,13 +12,13 @@ import casadi as ca
 import numpy as np
 
 from ..errors import InputError
+from . import dense
 from .integrator import as_finite_matrix, check_dt
 from .lifted import knot_states
 from .segments import Derivatives, SegmentedTrajectory, clip_times, splice_trajectories
 
 __all__ = ["Trajectory"]
 
-_MAX_DENSE_POINTS = 10_000_000
 _MAP_CACHE_SIZE = 32
 # (id(function), N) -> (function, mapped function). Holding the function keeps its id unique.
 _MAP_CACHE: OrderedDict[tuple[int, int], tuple[ca.Function, ca.Function]] = OrderedDict()
@@ -236,40 +234,6 @@ class Trajectory(Derivatives):
         tau = _mapped(function, count).call([q, qd, qdd])[0]
         return np.asarray(tau, dtype=float).reshape(m, count).T.copy()
 
-    def _dense_steps(self, points_per_interval: int, rate: float) -> int:
-        """Steps per interval of the dense grid (validating the arguments)."""
-        if (
-            isinstance(points_per_interval, bool)
-            or not isinstance(points_per_interval, numbers.Integral)
-            or points_per_interval < 1
-        ):
-            raise InputError(
-                f"points_per_interval must be an integer >= 1, got {points_per_interval!r}"
-            )
-        rate = check_dt(rate, "rate")
-        steps = max(int(points_per_interval), math.ceil(self.dt * rate))
-        total = self.intervals * steps + 1
-        if total > _MAX_DENSE_POINTS:
-            raise InputError(
-                f"dense_times would produce {total} points (> {_MAX_DENSE_POINTS}); lower "
-                f"rate={rate!r} or points_per_interval={points_per_interval!r}"
-            )
-        return steps
-
-    def _dense_grid(self, points_per_interval: int, rate: float) -> tuple[int, np.ndarray]:
-        """(steps per interval, the times of :meth:`dense_times`)."""
-        steps = self._dense_steps(points_per_interval, rate)
-        frac = np.arange(steps, dtype=float) / steps
-        grid = np.empty(self.intervals * steps + 1)
-        np.add(self._knot_times[:-1, None], self.dt * frac[None, :],
-               out=grid[:-1].reshape(self.intervals, steps))  # fmt: skip
-        grid[-1] = self.duration
-        grid[::steps] = self._knot_times  # knots exactly
-        np.clip(grid, 0.0, self.duration, out=grid)
-        if grid.size > 1 and not bool(np.all(grid[1:] > grid[:-1])):  # dt near round-off
-            grid = np.unique(grid)
-        return steps, grid
-
     def dense_times(self, points_per_interval: int = 50, rate: float = 1000.0) -> np.ndarray:
         """Sorted unique sample times over [0, T] that include every knot time.
 
@@ -284,38 +248,17 @@ class Trajectory(Derivatives):
         Raises:
             InputError: on bad arguments, or if more than 10 million points would be produced.
         """
-        return self._dense_grid(points_per_interval, rate)[1]
+        return dense.grid(self._knot_times, points_per_interval, rate)[1]
 
     def dense_samples(self, points_per_interval: int = 50,
                       rate: float = 1000.0) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
         """(t, D): the times of :meth:`dense_times` and every derivative there as columns,
-        D (order+1, dof, N) with ``D[d]`` = ``sample(t)[:, d, :].T`` (to round-off).
-
-        The grid puts the same offsets s_j = j dt / steps into every interval, so all
-        derivatives of eqs. (14-15) at all samples are one product of the knot coefficients
-        (dof·k, n+1) with the fixed powers s_j^p / p! shifted per derivative
-        ((n+1), (n+1)·(steps+1)), instead of a Horner pass per sample."""
-        steps, t = self._dense_grid(points_per_interval, rate)
-        n, k, m = self.order, self.intervals, self.dof
-        if t.shape[0] != k * steps + 1:  # a degenerate grid (dt below round-off): per sample
+        D (order+1, dof, N) with ``D[d]`` = ``sample(t)[:, d, :].T`` (to round-off), by one
+        matrix product (:func:`.dense.derivatives`)."""
+        steps, t = dense.grid(self._knot_times, points_per_interval, rate)
+        if t.shape[0] != self.intervals * steps + 1:  # a degenerate grid (dt below round-off)
             return t, np.ascontiguousarray(self.sample(t).transpose(1, 2, 0))
-        s = self.dt * np.arange(steps + 1, dtype=float) / steps  # the last one: s = dt, t = T
-        powers = np.zeros((n + 1, n + 1, steps + 1))  # [p + d, d]: s^p / p!
-        powers[0, 0] = 1.0
-        for p in range(1, n + 1):
-            powers[p, 0] = powers[p - 1, 0] * s / p
-        for d in range(1, n + 1):
-            powers[d:, d] = powers[: n + 1 - d, 0]
-        # [x_i[0], ..., x_i[n-1], u_i] per interval, as (dof, k, n+1)
-        coef = np.concatenate((self._knots[:-1], self.controls[:, None, :]), axis=1)
-        coef = coef.transpose(2, 0, 1).reshape(m * k, n + 1)
-        vals = (coef @ powers.reshape(n + 1, -1)).reshape(m, k, n + 1, steps + 1)
-        out = np.empty((n + 1, m, k * steps + 1))
-        s0, s1, s2 = out.strides  # out[:, :, :-1] seen as (n+1, dof, k, steps): a view
-        body = np.lib.stride_tricks.as_strided(out, (n + 1, m, k, steps), (s0, s1, steps * s2, s2))
-        np.copyto(body, vals[:, :, :, :steps].transpose(2, 0, 1, 3))
-        out[:, :, -1] = vals[:, -1, :, steps].T
-        return t, out
+        return t, dense.derivatives(self._knots, self.controls, self.dt, steps)
 
     def with_robot(self, robot: object | None) -> Trajectory:
         """Return a copy of this trajectory bound to ``robot`` (used by :meth:`torques`)."""
