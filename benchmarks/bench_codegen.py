@@ -41,7 +41,7 @@ from random_targets import witnessed_targets  # noqa: E402
 import casadi_interp as ci  # noqa: E402
 from casadi_interp import codegen  # noqa: E402
 from casadi_interp._util import atomic_write  # noqa: E402
-from casadi_interp.compiled import build  # noqa: E402
+from casadi_interp.compiled import cache, compiler  # noqa: E402
 from casadi_interp.planning import attempt  # noqa: E402
 
 TARGETS = {"compiled Table IV plan [s]": 0.040, "speed-up in memory / compiled": 2.0,
@@ -78,11 +78,11 @@ def timed(fn):
 
 def first_compile(robot, target) -> tuple[list[dict], dict]:
     """Compile every structure a Table IV plan uses into the (empty) cache."""
-    base = dict(build.stats)
+    base = dict(cache.stats)
     planner, t_init = timed(lambda: ci.Planner(robot, codegen=True))
     res, t_plan = timed(lambda: planner.plan(target, 2.0))
     rows = []
-    for man in sorted(Path(os.environ[build.CACHE_ENV]).glob("*/manifest.json")):
+    for man in sorted(Path(os.environ[cache.CACHE_ENV]).glob("*/manifest.json")):
         m = json.loads(man.read_text())
         files = m["files"]
         rows.append({"solver": m["solver"], "formulation": m["spec"]["formulation"],
@@ -90,8 +90,8 @@ def first_compile(robot, target) -> tuple[list[dict], dict]:
                      "compile_s": m["compile_time"],
                      "c_MB": files["nlp.c"]["size"] / 1e6,
                      "so_MB": files[m["library"]]["size"] / 1e6})  # fmt: skip
-    total = {"compiles": build.stats["compiles"] - base["compiles"],
-             "compile_s": build.stats["compile_time"] - base["compile_time"],
+    total = {"compiles": cache.stats["compiles"] - base["compiles"],
+             "compile_s": cache.stats["compile_time"] - base["compile_time"],
              "first_use_s": t_init + t_plan, "plan_s": res.solve_time}  # fmt: skip
     return rows, total
 
@@ -165,7 +165,7 @@ def main(argv=None) -> int:
 
     robot, table4 = ci.load_robot("irb120"), ci.paper_target()
     work = Path(tempfile.mkdtemp(prefix="ci-bench-codegen-"))
-    os.environ[build.CACHE_ENV] = str(work / "cache")
+    os.environ[cache.CACHE_ENV] = str(work / "cache")
     try:
         structures, first = first_compile(robot, table4)
         load_s = cached_load(robot, table4)
@@ -195,7 +195,7 @@ def main(argv=None) -> int:
     w("# Generated C vs in-memory CasADi (IRB-120)\n\n")
     w("| machine | |\n|---|---|\n")
     for k, v in [*machine(), ("OPENBLAS_NUM_THREADS", os.environ["OPENBLAS_NUM_THREADS"]),
-                 ("C flags (NLP)", " ".join(build.CFLAGS)), ("Table IV repeats", args.repeats),
+                 ("C flags (NLP)", " ".join(compiler.CFLAGS)), ("Table IV repeats", args.repeats),
                  ("random targets", f"{args.random} witnessed, seed {args.seed}")]:  # fmt: skip
         w(f"| {k} | {v} |\n")
     w("\n## First compile (fresh cache) and cached load\n\n")

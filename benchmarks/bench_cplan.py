@@ -58,7 +58,7 @@ import casadi_interp as ci  # noqa: E402
 from casadi_interp import codegen  # noqa: E402
 from casadi_interp.check import verify  # noqa: E402
 from casadi_interp.codegen.cplan import reference_case, reference_plan, task_case  # noqa: E402
-from casadi_interp.compiled import build
+from casadi_interp.compiled import cache
 from casadi_interp.motion.trajectory import Trajectory  # noqa: E402
 from casadi_interp.nlp.spec import ProblemSpec  # noqa: E402
 from casadi_interp.solvers import native  # noqa: E402
@@ -174,14 +174,14 @@ def inprocess(robot, standalone: CPlanner, reps: int, n_targets: int) -> list[st
     import os
 
     T, q0, tgt = 2.0, np.zeros(6), ci.paper_target()
-    os.environ[build.CACHE_ENV] = tempfile.mkdtemp(prefix="bench-cplan-cache-")
+    os.environ[cache.CACHE_ENV] = tempfile.mkdtemp(prefix="bench-cplan-cache-")
     native.forget()
-    c0 = build.stats["compile_time"]
+    c0 = cache.stats["compile_time"]
     t0 = time.perf_counter()
     comp = ci.Planner(robot, codegen=True)
     first = comp.plan(tgt, T, q0=q0)
     first_s = time.perf_counter() - t0
-    gcc_s = build.stats["compile_time"] - c0
+    gcc_s = cache.stats["compile_time"] - c0
     c_planner = native.compiled_planner(robot, ProblemSpec())
     man = json.loads((c_planner.path.parent / "manifest.json").read_text())
     mem = ci.Planner(robot)
@@ -248,7 +248,7 @@ def tasks_inproc(robot, reps: int) -> int:
     """Planner(codegen=True) against the in-memory planner on one task per GROUPS structure."""
     import os
 
-    os.environ[build.CACHE_ENV] = tempfile.mkdtemp(prefix="bench-cplan-cache-")
+    os.environ[cache.CACHE_ENV] = tempfile.mkdtemp(prefix="bench-cplan-cache-")
     native.forget()
     comp, mem, X0 = ci.Planner(robot, codegen=True), ci.Planner(robot), np.zeros((4, 6))
     for grp, seed in (("A", 0), ("B", 0), ("C", 2), ("D", 2), ("E", 0), ("F", 1)):
@@ -274,7 +274,7 @@ def families(robot, names, n: int, out: Path) -> int:
     family, on seeds 0..n-1."""
     import os
 
-    os.environ[build.CACHE_ENV] = tempfile.mkdtemp(prefix="bench-cplan-cache-")
+    os.environ[cache.CACHE_ENV] = tempfile.mkdtemp(prefix="bench-cplan-cache-")
     native.forget()
     py, X0, T = ci.Planner(robot, solver="sqp"), np.zeros((4, 6)), 2.0
     rows, lines = [], [f"# C planner vs Python SQP (same rule) per task family, seeds 0..{n - 1}",

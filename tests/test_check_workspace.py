@@ -132,9 +132,9 @@ def test_the_compiled_sqp_includes_the_collision_rows(irb, tmp_path, monkeypatch
     """codegen=True on a floor + sphere case: the distance rows are in the generated C (the
     cache's manifests name the workspace), and the compiled SQP finds the in-memory SQP's
     plan, which avoids the sphere that the plain plan hits."""
-    from casadi_interp.compiled import build
+    from casadi_interp.compiled import cache
 
-    monkeypatch.setenv(build.CACHE_ENV, str(tmp_path))
+    monkeypatch.setenv(cache.CACHE_ENV, str(tmp_path))
     ((target, q_star, _),) = witnessed_targets(irb, 1, seed=21)
     sphere = ci.Sphere(center=irb.fk(0.5 * q_star)[:3, 3], radius=0.04)
     kw = {"obstacles": [sphere], "floor": True, "clearance": 0.01, "raise_on_failure": False}

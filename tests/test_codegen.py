@@ -17,7 +17,7 @@ import pytest
 
 import casadi_interp as ci
 from casadi_interp import codegen
-from casadi_interp.compiled import build
+from casadi_interp.compiled import cache as disk_cache
 
 ROOT = Path(__file__).resolve().parents[1]
 STRICT = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-O2"]
@@ -40,7 +40,7 @@ def cache(tmp_path_factory):
     """A private compile cache for this module (never ~/.cache)."""
     path = tmp_path_factory.mktemp("codegen-cache")
     with pytest.MonkeyPatch.context() as mp:
-        mp.setenv(build.CACHE_ENV, str(path))
+        mp.setenv(disk_cache.CACHE_ENV, str(path))
         yield path
 
 
@@ -149,13 +149,13 @@ def test_second_process_reuses_the_cache(cache, results, tmp_path):
     wrapper.chmod(0o755)
     script = textwrap.dedent("""
         import json, casadi_interp as ci
-        from casadi_interp.compiled import build
+        from casadi_interp.compiled import cache as disk_cache
         planner = ci.Planner(ci.load_robot("irb120"), codegen=True, solver="ipopt")
         res = planner.plan(ci.paper_target(), 2.0)
-        print(json.dumps({"controls": res.controls.tolist(), "stats": build.stats}))
+        print(json.dumps({"controls": res.controls.tolist(), "stats": disk_cache.stats}))
     """)
     path = os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")])
-    env = {**os.environ, "CC": str(wrapper), build.CACHE_ENV: str(cache), "PYTHONPATH": path}
+    env = {**os.environ, "CC": str(wrapper), disk_cache.CACHE_ENV: str(cache), "PYTHONPATH": path}
     run([sys.executable, "-c", script], env=env)
     log.write_text("")
     out = json.loads(run([sys.executable, "-c", script], env=env).strip().splitlines()[-1])

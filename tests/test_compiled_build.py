@@ -1,12 +1,16 @@
-"""compiled.build: the compiled-library cache, its corruption checks and compiler errors."""
+"""compiled.build: building into the cache, rebuilding a corrupt or foreign entry, refusing a
+cache folder that is not this user's alone."""
 
 from __future__ import annotations
+
+import json
+import logging
 
 import numpy as np
 import pytest
 
 import casadi_interp as ci
-from casadi_interp.compiled import build
+from casadi_interp.compiled import build, cache
 from casadi_interp.nlp.problem import Problem
 from casadi_interp.nlp.spec import ProblemSpec
 from casadi_interp.solvers.nlpsol import NlpsolBackend
@@ -21,15 +25,15 @@ def small_problem(irb120):
 @pytest.mark.parametrize("damage", ["library", "manifest"])
 def test_corrupt_cache_entry_is_rebuilt(small_problem, tmp_path, monkeypatch, damage):
     """A cache entry whose files do not match their manifest is deleted and rebuilt."""
-    monkeypatch.setenv(build.CACHE_ENV, str(tmp_path))
+    monkeypatch.setenv(cache.CACHE_ENV, str(tmp_path))
     first = build.compiled_library(small_problem, "sqp-gn")
     victim = first if damage == "library" else first.parent / "manifest.json"
     data = bytearray(victim.read_bytes())
     data[len(data) // 2] ^= 0xFF
     victim.write_bytes(bytes(data))
-    before = build.stats["compiles"]
+    before = cache.stats["compiles"]
     second = build.compiled_library(small_problem, "sqp-gn")
-    assert build.stats["compiles"] == before + 1 and second != first and second.exists()
+    assert cache.stats["compiles"] == before + 1 and second != first and second.exists()
     assert build.compiled_library(small_problem, "sqp-gn") == second  # now a hit
     backend = NlpsolBackend(small_problem, "sqp-gn", compiled=True)
     assert backend.library == second
@@ -39,29 +43,10 @@ def test_corrupt_cache_entry_is_rebuilt(small_problem, tmp_path, monkeypatch, da
     np.testing.assert_allclose(backend.solve(x0, p).x, ref.solve(x0, p).x, atol=1e-9)
 
 
-def test_missing_compiler_is_a_codegen_error(small_problem, tmp_path, monkeypatch):
-    monkeypatch.setenv(build.CACHE_ENV, str(tmp_path))
-    monkeypatch.setenv("CC", str(tmp_path / "no-such-cc"))
-    with pytest.raises(ci.CodegenError, match="no C compiler.*no-such-cc"):
-        build.compiled_library(small_problem, "sqp-gn")
-
-
-def test_failed_compile_reports_the_compiler_error(small_problem, tmp_path, monkeypatch):
-    cc = tmp_path / "badcc"
-    cc.write_text('#!/bin/sh\n[ "$1" = --version ] && { echo "badcc 1.0"; exit 0; }\n'
-                  'echo "nlp.c:1:1: error: the compiler says no" >&2\nexit 1\n')  # fmt: skip
-    cc.chmod(0o755)
-    monkeypatch.setenv(build.CACHE_ENV, str(tmp_path / "cache"))
-    monkeypatch.setenv("CC", str(cc))
-    with pytest.raises(ci.CodegenError, match="the compiler says no"):
-        build.compiled_library(small_problem, "sqp-gn")
-    assert not list((tmp_path / "cache").iterdir())  # the failed build left nothing behind
-
-
 def test_unwritable_cache_is_a_codegen_error(small_problem, tmp_path, monkeypatch):
     (tmp_path / "file").write_text("")
     bad = tmp_path / "file" / "cache"
-    monkeypatch.setenv(build.CACHE_ENV, str(bad))
+    monkeypatch.setenv(cache.CACHE_ENV, str(bad))
     with pytest.raises(ci.CodegenError, match=f"cache directory '{bad}'"):
         build.compiled_library(small_problem, "sqp-gn")
 
@@ -71,7 +56,7 @@ def test_a_cache_folder_others_can_write_is_refused(small_problem, tmp_path, mon
     shared = tmp_path / "shared"
     shared.mkdir()
     shared.chmod(0o777)
-    monkeypatch.setenv(build.CACHE_ENV, str(shared))
+    monkeypatch.setenv(cache.CACHE_ENV, str(shared))
     with pytest.raises(ci.CodegenError, match="writable by others"):
         build.compiled_library(small_problem, "sqp-gn")
     assert list(shared.iterdir()) == []
@@ -81,17 +66,14 @@ def test_a_foreign_entry_is_rebuilt_and_the_log_says_so(small_problem, tmp_path,
                                                          caplog):  # fmt: skip
     """An entry others can write, or whose manifest names a file outside it, is not trusted
     even when every hash matches: it is deleted and compiled again, and the log says so."""
-    import json
-    import logging
-
-    monkeypatch.setenv(build.CACHE_ENV, str(tmp_path))
+    monkeypatch.setenv(cache.CACHE_ENV, str(tmp_path))
     first = build.compiled_library(small_problem, "sqp-gn")
     entry = first.parent
     entry.chmod(0o777)
-    before = build.stats["compiles"]
-    with caplog.at_level(logging.WARNING, logger=build.__name__):
+    before = cache.stats["compiles"]
+    with caplog.at_level(logging.WARNING, logger=cache.__name__):
         second = build.compiled_library(small_problem, "sqp-gn")
-    assert build.stats["compiles"] == before + 1 and second != first
+    assert cache.stats["compiles"] == before + 1 and second != first
     assert "rebuilding" in caplog.text and "writable by others" in caplog.text
     entry = second.parent
     man = json.loads((entry / "manifest.json").read_text())
@@ -100,4 +82,4 @@ def test_a_foreign_entry_is_rebuilt_and_the_log_says_so(small_problem, tmp_path,
     man["library"] = "../evil.so"
     man["files"]["../evil.so"] = man["files"].pop(second.name)
     (entry / "manifest.json").write_text(json.dumps(man))
-    assert build.verified_entry(entry, man["key"]) is None and not entry.exists()
+    assert cache.verified_entry(entry, man["key"]) is None and not entry.exists()

@@ -26,7 +26,7 @@ import pytest
 
 import casadi_interp as ci
 from casadi_interp.codegen.cplan import reference_case, task_case
-from casadi_interp.compiled import build
+from casadi_interp.compiled import cache
 from casadi_interp.motion.trajectory import Trajectory
 from casadi_interp.solvers import native
 
@@ -54,7 +54,7 @@ def fast_cache(tmp_path_factory):
     """A fresh cache, and the C compiled at -O0 (IEEE order is kept at every level: no
     -ffast-math, no -march; the arithmetic is the -O3 build's, the compile 5x shorter)."""
     mp = pytest.MonkeyPatch()
-    mp.setenv(build.CACHE_ENV, str(tmp_path_factory.mktemp("cache") / "ci"))
+    mp.setenv(cache.CACHE_ENV, str(tmp_path_factory.mktemp("cache") / "ci"))
     flags = {name: ("-std=c99", "-O0") for name in native.SOURCE_FLAGS}
     mp.setattr(native, "SOURCE_FLAGS", flags)
     mp.setattr(native, "PLAN_CFLAGS", tuple(f for fl in flags.values() for f in fl))

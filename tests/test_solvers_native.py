@@ -15,7 +15,7 @@ import pytest
 import casadi_interp as ci
 from casadi_interp import codegen
 from casadi_interp.codegen.cplan import reference_plan
-from casadi_interp.compiled import build
+from casadi_interp.compiled import cache as disk_cache
 from casadi_interp.nlp.spec import ProblemSpec
 from casadi_interp.solvers import native
 from casadi_interp.solvers.cplan import CPlanner
@@ -31,7 +31,7 @@ def cache(tmp_path_factory):
     """A fresh cache folder for this module's builds."""
     root = tmp_path_factory.mktemp("cache") / "ci"
     mp = pytest.MonkeyPatch()
-    mp.setenv(build.CACHE_ENV, str(root))
+    mp.setenv(disk_cache.CACHE_ENV, str(root))
     native.forget()
     yield root
     mp.undo()
@@ -51,7 +51,7 @@ def test_cache_entry_is_private_and_verified(cplanner, cache):
     assert cache.stat().st_mode & 0o777 == 0o700
     man = json.loads((cplanner.path.parent / "manifest.json").read_text())
     assert man["library"] == cplanner.path.name and man["solver"] == "c"
-    assert man["files"][cplanner.path.name]["sha256"] == build.file_sha256(cplanner.path)
+    assert man["files"][cplanner.path.name]["sha256"] == disk_cache.file_sha256(cplanner.path)
     assert man["spec"]["intervals"] == 6 and man["fingerprint"]
     assert native.compiled_planner(ci.load_robot("irb120"), ProblemSpec()) is cplanner
 
@@ -112,13 +112,13 @@ def test_tampered_library_is_rebuilt_not_loaded(irb120, cache):
     data = bytearray(first.read_bytes())
     data[len(data) // 2] ^= 0xFF
     first.write_bytes(bytes(data))
-    before = build.stats["compiles"]
+    before = disk_cache.stats["compiles"]
     native.forget()
     planner = native.compiled_planner(irb120, SMALL)
-    assert planner is not None and build.stats["compiles"] == before + 1
+    assert planner is not None and disk_cache.stats["compiles"] == before + 1
     assert planner.path != first and not first.exists()
     man = json.loads((planner.path.parent / "manifest.json").read_text())
-    assert man["files"][planner.path.name]["sha256"] == build.file_sha256(planner.path)
+    assert man["files"][planner.path.name]["sha256"] == disk_cache.file_sha256(planner.path)
     target = ci.Target.from_pose(irb120.fk(np.array([0.3, 0.2, -0.1, 0.2, 0.5, 0.1])))
     code, _, _ = planner.plan(target, np.zeros((3, 6)), T)
     assert code in (0, *range(2, 8))
@@ -171,7 +171,7 @@ def test_a_cache_others_can_write_is_not_loaded_from(irb120, tmp_path, monkeypat
     root = tmp_path / "shared"
     root.mkdir()
     root.chmod(0o777)
-    monkeypatch.setenv(build.CACHE_ENV, str(root))
+    monkeypatch.setenv(disk_cache.CACHE_ENV, str(root))
     native.forget()
     with pytest.warns(RuntimeWarning, match="writable by others"):
         assert native.compiled_planner(irb120, SMALL) is None

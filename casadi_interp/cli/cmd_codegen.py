@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import os
 
-from ..compiled import build
+from ..compiled import cache
 from ..errors import CodegenError
 from ..problem_file.load import load_problem
 from .run_plan import plan_with_status
@@ -41,14 +41,14 @@ def _bytes(n: float) -> str:
 
 def cmd_cache(args, status) -> int:
     if args.action == "info":
-        info = build.cache_info()
-        src = f"${build.CACHE_ENV}" if os.environ.get(build.CACHE_ENV) else "default"
+        info = cache.cache_info()
+        src = f"${cache.CACHE_ENV}" if os.environ.get(cache.CACHE_ENV) else "default"
         made = "" if info["exists"] else ", not created yet"
         print(f"location: {info['location']} ({src}{made})")
         print(f"entries: {info['entries']} compiled NLP(s)")
         print(f"size: {_bytes(info['bytes'])}")
     else:
-        n, size = build.clear_cache()
+        n, size = cache.clear_cache()
         print(f"removed {n} cache entr{'y' if n == 1 else 'ies'} ({_bytes(size)}) from"
-              f" {build.cache_location()}")  # fmt: skip
+              f" {cache.cache_location()}")  # fmt: skip
     return 0

@@ -6,7 +6,8 @@ import tempfile
 from pathlib import Path
 
 from .._util import atomic_write
-from ..compiled.build import CFLAGS, NLPSOL_SOLVERS
+from ..compiled.build import NLPSOL_SOLVERS
+from ..compiled.compiler import CFLAGS
 from ..compiled.lift import nlp_functions, write_c
 from ..errors import CodegenError, InputError
 from ..motion.segments import SegmentedTrajectory

@@ -29,17 +29,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..compiled.build import (
-    CFLAGS,
-    GENERATOR,
-    cache_dir,
-    cache_location,
-    compiler,
-    compiler_version,
-    file_sha256,
-    stats,
-    verified_entry,
-)
+from ..compiled.build import GENERATOR
+from ..compiled.cache import cache_dir, cache_location, file_sha256, stats, verified_entry
+from ..compiled.compiler import CFLAGS, compiler, compiler_version
 from ..errors import CodegenError
 from ..nlp.spec import ProblemSpec
 from .cplan import (
@@ -57,7 +49,7 @@ from .cplan import (
 log = logging.getLogger(__name__)
 
 #: per source: the planner's loops at -O3 (Table IV ~25 % faster than -O2), CasADi's functions
-#: at the NLP's flags (build.CFLAGS: -O3 only lengthens their compile); both compiled at once.
+#: at the NLP's flags (compiler.CFLAGS: -O3 only lengthens their compile); both compiled at once.
 #: No -ffast-math, no -march: IEEE order kept, so the controls are a standalone -O2 build's,
 #: bit for bit
 SOURCE_FLAGS = {"casadi_interp_plan.c": ("-std=c99", "-O3"),
