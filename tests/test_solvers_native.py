@@ -7,7 +7,10 @@ from __future__ import annotations
 
 import json
 import subprocess
+import time
 import warnings
+from collections import OrderedDict
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import pytest
@@ -177,3 +180,48 @@ def test_a_cache_others_can_write_is_not_loaded_from(irb120, tmp_path, monkeypat
         assert native.compiled_planner(irb120, SMALL) is None
     assert not list(root.iterdir())
     native.forget()
+
+
+class _FakeRobot:
+    fingerprint = "fake-robot"
+
+
+def _fake_loader(monkeypatch, bound: int) -> list:
+    """native's cache on fakes (no compile): a fresh, empty cache of ``bound`` planners; the
+    list records each structure's intervals as it is loaded."""
+    loaded: list = []
+
+    class Fake:
+        def __init__(self, path, robot, spec):
+            time.sleep(0.01)  # long enough for racing threads to meet in the lock
+            loaded.append(spec.intervals)
+
+    monkeypatch.setattr(native, "_LOADED", OrderedDict())
+    monkeypatch.setattr(native, "MAX_LOADED", bound)
+    monkeypatch.setattr(native, "library", lambda robot, spec: f"lib-{spec.intervals}")
+    monkeypatch.setattr(native, "CompiledPlanner", Fake)
+    return loaded
+
+
+def test_loaded_planners_evict_the_least_recently_used(monkeypatch):
+    """With room for two: a, b loaded; a used again; c evicts b (not a); b is loaded again."""
+    loaded = _fake_loader(monkeypatch, 2)
+    robot = _FakeRobot()
+    a, b, c = (ProblemSpec(3, k, "reach", 1) for k in (4, 5, 6))
+    pa = native.compiled_planner(robot, a)
+    native.compiled_planner(robot, b)
+    assert native.compiled_planner(robot, a) is pa  # a hit: now the most recent
+    native.compiled_planner(robot, c)
+    assert loaded == [4, 5, 6] and len(native._LOADED) == 2
+    assert native.compiled_planner(robot, a) is pa  # kept
+    native.compiled_planner(robot, b)  # evicted: loaded again (and c, the oldest, goes)
+    assert loaded == [4, 5, 6, 5]
+    assert [k[1].intervals for k in native._LOADED] == [4, 5]
+
+
+def test_threads_asking_for_one_structure_load_it_once(monkeypatch):
+    loaded = _fake_loader(monkeypatch, 32)
+    spec = ProblemSpec(3, 4, "reach", 1)
+    with ThreadPoolExecutor(8) as pool:
+        got = list(pool.map(lambda _: native.compiled_planner(_FakeRobot(), spec), range(16)))
+    assert loaded == [4] and all(g is got[0] for g in got)

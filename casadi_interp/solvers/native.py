@@ -25,6 +25,7 @@ import tempfile
 import threading
 import time
 import warnings
+from collections import OrderedDict
 from pathlib import Path
 
 import numpy as np
@@ -55,8 +56,15 @@ log = logging.getLogger(__name__)
 SOURCE_FLAGS = {"casadi_interp_plan.c": ("-std=c99", "-O3"),
                 "casadi_interp_plan_fns.c": ("-std=c99", *CFLAGS)}  # fmt: skip
 PLAN_CFLAGS = tuple(f for flags in SOURCE_FLAGS.values() for f in flags)  # for the key
-_LOCK = threading.Lock()
-_LOADED: dict[tuple, CompiledPlanner | None] = {}  # per structure; None: no compiler
+#: loaded planners this process keeps (per structure; None: no compiler), least recently used
+#: evicted beyond it. Evicting drops this cache's reference only: the library is never
+#: dlclose'd (ctypes does not, and a planner handed out before, or a function bound from it,
+#: may still run), so what is freed is the Python object and its per-thread work buffers once
+#: no one else holds it; asking for the structure again verifies and loads it again (dlopen
+#: hands back the mapping it still has).
+MAX_LOADED = 32
+_LOCK = threading.Lock()  # guards _LOADED (and serialises the builds)
+_LOADED: OrderedDict[tuple, CompiledPlanner | None] = OrderedDict()
 _WARNED: list[str] = []  # the one warning of this process
 
 
@@ -73,12 +81,14 @@ def _structure(spec: ProblemSpec) -> ProblemSpec:
 
 
 def compiled_planner(robot, spec: ProblemSpec) -> CompiledPlanner | None:
-    """The compiled C planner of ``robot`` and ``spec`` (built at most once per process and
-    once per structure on disk), or None when there is no working C compiler (warned once)."""
+    """The compiled C planner of ``robot`` and ``spec`` (built once per structure on disk,
+    loaded once while among the :data:`MAX_LOADED` most recently used), or None when there is
+    no working C compiler (warned once)."""
     spec = _structure(spec)
     key = (robot.fingerprint, spec)
     with _LOCK:
         if key in _LOADED:
+            _LOADED.move_to_end(key)
             return _LOADED[key]
         try:
             planner: CompiledPlanner | None = CompiledPlanner(library(robot, spec), robot, spec)
@@ -86,6 +96,8 @@ def compiled_planner(robot, spec: ProblemSpec) -> CompiledPlanner | None:
             unavailable(e)
             planner = None
         _LOADED[key] = planner
+        while len(_LOADED) > MAX_LOADED:
+            _LOADED.popitem(last=False)
         return planner
 
 
