@@ -1,7 +1,7 @@
 """The package's architecture: no import cycles between its modules nor between its folders
-(every import statement counts), no private name imported across modules, a wheel that carries
-every subpackage and data file and imports on its own, a light top-level import, and one test
-file per module."""
+(every import statement counts), no module over the size limit, no private name imported
+across modules, a wheel that carries every subpackage and data file and imports on its own, a
+light top-level import, and one test file per module."""
 
 from __future__ import annotations
 
@@ -309,6 +309,36 @@ def test_folders_import_only_lower_layers():
 def test_top_level_keeps_only_the_base_modules():
     flat = sorted(p.stem for p in PACKAGE.glob("*.py") if p.stem != "__init__")
     assert flat == ["_util", "errors", "rotation"], flat
+
+
+# --- module size ------------------------------------------------------------------------------
+
+#: one concept per module, each readable in one sitting
+MAX_MODULE_LINES = 300
+# Modules still over it, being edited by others: remove an entry when its module is split (the
+# test fails on an entry that is no longer over).
+OVERSIZED_LEFT = {
+    "solvers/sqp.py",
+    "solvers/cplan.py",
+    "planning/duration.py",
+    "planning/planner.py",
+}
+
+
+def module_lines() -> dict[str, int]:
+    """Every package module (relative path) → its number of lines."""
+    return {p.relative_to(PACKAGE).as_posix(): len(p.read_text(encoding="utf-8").splitlines())
+            for p in sorted(PACKAGE.rglob("*.py"))}  # fmt: skip
+
+
+def test_no_module_is_over_the_size_limit():
+    lines = module_lines()
+    assert lines["nlp/problem.py"] > 100  # the counter sees the tree
+    over = {m: n for m, n in lines.items() if n > MAX_MODULE_LINES}
+    new = {m: n for m, n in over.items() if m not in OVERSIZED_LEFT}
+    assert not new, f"modules over {MAX_MODULE_LINES} lines (cut them by concept): {new}"
+    fixed = sorted(OVERSIZED_LEFT - set(over))
+    assert not fixed, f"OVERSIZED_LEFT lists modules no longer over the limit (remove): {fixed}"
 
 
 # --- function-local imports ----------------------------------------------------------------

@@ -1,14 +1,10 @@
 """The NLP, built once per problem structure, for every task (no solver here).
 
 Decision variable: the controls U = [u_0; …; u_{k-1}] (k·m values, row-major (k, m)), the n-th
-derivative of every joint held on each of k intervals (eq. 14). Parameters p: start state,
-goals, obstacles, path numbers, via times and T, one layout for every engine
-(:mod:`casadi_interp.nlp.layout`), so one built problem serves every target, start state,
-obstacle placement, path and duration of its structure.
-
-Every state along the plan is affine in U (eq. 9, X = ℳ X_0 + ℵ U; evaluated per interval with
-the exact Taylor maps of `integrator.taylor_matrices`), so FK, Jacobian and RNEA are built on
-per-point states and the chain rule through that map gives exact derivatives.
+derivative of every joint held on each of k intervals (eq. 14). Parameters p: start, goals,
+obstacles, path numbers, via times and T (:mod:`casadi_interp.nlp.layout`), so one built
+problem serves every target, start, obstacle placement, path and duration of its structure.
+The expressions in U: :mod:`casadi_interp.nlp.transcription`.
 
     "reach" (default):  min  S(U) = Σ_i ∫ |q^(r)(t)|² dt      (r = 3, jerk, by default)
                         s.t. every goal's rows at its time (:class:`~.task.goal.GoalSpec`;
@@ -107,10 +103,8 @@ class Problem:
             return np.zeros(0)
         if spec is None or spec.key != self.paths.key:  # type: ignore[union-attr]
             raise ValueError("paths: a structure other than the built problem's")
-        q0 = np.asarray(X0, float).reshape(self.spec.order, self.robot.dof)[0]
-        pin = path_rows.pinned(self.robot, q0, target, via, T)
-        return path_rows.point_numbers(spec, pin, self.point_times * T,
-                                       rules.PATH_MARGIN).ravel()  # fmt: skip
+        pin = path_rows.pinned(self.robot, np.reshape(X0, (self.spec.order, -1))[0], target, via, T)
+        return path_rows.point_numbers(spec, pin, self.point_times * T, rules.PATH_MARGIN).ravel()
 
     def unpack(self, p: np.ndarray):
         """(X0 (n, m), goal and obstacle numbers, via times [s], T [s]) from p."""
@@ -201,10 +195,11 @@ class Problem:
         s, m = self.spec, self.robot.dof
         lo, hi = [], []
         npts = self.point_times.size
-        if self._n_dist:
+        fn = self._distance[0]
+        if n_dist := (fn.numel_out(0) if fn is not None else 0):
             c = rules.distance_bound(cast(CollisionSpec, self.task.collision).clearance)
-            lo.append(np.full(npts * self._n_dist, c))
-            hi.append(np.full(npts * self._n_dist, np.inf))
+            lo.append(np.full(npts * n_dist, c))
+            hi.append(np.full(npts * n_dist, np.inf))
         if self.paths is not None:  # every path row: ≤ 0
             lo.append(np.full(npts * self.paths.n_rows, -np.inf))
             hi.append(np.zeros(npts * self.paths.n_rows))
@@ -225,15 +220,9 @@ class Problem:
         return self._path_span
 
     @graph_property
-    def _n_dist(self) -> int:
-        return self._distance_fn.numel_out(0) if self._distance_fn is not None else 0
-
-    @graph_property
-    def _distance_fn(self) -> ca.Function | None:
-        """(q, obstacle numbers) → distance rows at one configuration (labels: _dist_labels)."""
-        fn, self._dist_labels = transcription.distance_function(
-            self.robot, self.task.collision, self.n_obstacle)
-        return fn
+    def _distance(self) -> tuple[ca.Function | None, list]:
+        """((q, obstacle numbers) → distance rows at one configuration, their labels)."""
+        return transcription.distance_function(self.robot, self.task.collision, self.n_obstacle)
 
     def _build(self, free_time: bool = False) -> dict:
         spec, robot, task = self.spec, self.robot, self.task
@@ -254,10 +243,11 @@ class Problem:
 
         rows, labels = transcription.limit_rows(robot, spec, pts, pt)
         Q, QD, QDD = (transcription.derivative(pts, r, n, m) for r in range(3))
-        if self._distance_fn is not None:
+        dist_fn, dist_labels = self._distance
+        if dist_fn is not None:
             args = [Q] + ([OP] if self.n_obstacle else [ca.DM.zeros(0, 1)])
-            rows.append(ca.vec(self._distance_fn.map(npts)(*args)))  # (rows, npts)
-            labels += [(lab, -1, t) for t in pt for lab in self._dist_labels]
+            rows.append(ca.vec(dist_fn.map(npts)(*args)))  # (rows, npts)
+            labels += [(lab, -1, t) for t in pt for lab in dist_labels]
         if self.paths is not None:
             self._path_span = (sum(r.numel() for r in rows), self.paths.n_rows * npts)
             rows.append(transcription.path_rows(robot, self.paths, Q, QD, QDD, PP))
@@ -297,7 +287,7 @@ class Problem:
     # ---- numeric helpers every engine shares --------------------------------------------------
     @graph_property
     def goal_loss(self) -> GoalLoss:
-        """The goals' loss, numeric (no symbolic build)."""
+        """The goals' loss, numeric (no symbolic build), Euler-angle rows modulo 2π."""
         return GoalLoss(self.robot, self.goals, self.layout, self.spec.intervals)
 
     @property
@@ -306,6 +296,5 @@ class Problem:
         return self.goal_loss.angle_rows
 
     def loss(self, x: np.ndarray, p: np.ndarray) -> float:
-        """Σ residual² of the goals at their times (eq. 12 for the paper's goal), every
-        Euler-angle row compared modulo 2π; numeric (no symbolic build)."""
+        """Σ residual² of the goals at their times (eq. 12), numeric: :attr:`goal_loss`."""
         return self.goal_loss(x, p)

@@ -1,6 +1,10 @@
 """The NLP's expressions in the controls: states at the knots, the constraint points and any
 time (eqs. 5 and 9, exact Taylor maps), the row functions of goals and distances, and the
-smoothness integral (the objective of "reach")."""
+smoothness integral (the objective of "reach").
+
+Every state along the plan is affine in U (eq. 9, X = ℳ X_0 + ℵ U; evaluated per interval with
+the exact Taylor maps of `integrator.taylor_matrices`), so FK, Jacobian and RNEA are built on
+per-point states and the chain rule through that map gives exact derivatives."""
 
 from __future__ import annotations
 
