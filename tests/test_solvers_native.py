@@ -7,7 +7,10 @@ from __future__ import annotations
 
 import json
 import subprocess
+import time
 import warnings
+from collections import OrderedDict
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import pytest
@@ -15,7 +18,7 @@ import pytest
 import casadi_interp as ci
 from casadi_interp import codegen
 from casadi_interp.codegen.cplan import reference_plan
-from casadi_interp.compiled import build
+from casadi_interp.compiled import cache as disk_cache
 from casadi_interp.nlp.spec import ProblemSpec
 from casadi_interp.solvers import native
 from casadi_interp.solvers.cplan import CPlanner
@@ -31,7 +34,7 @@ def cache(tmp_path_factory):
     """A fresh cache folder for this module's builds."""
     root = tmp_path_factory.mktemp("cache") / "ci"
     mp = pytest.MonkeyPatch()
-    mp.setenv(build.CACHE_ENV, str(root))
+    mp.setenv(disk_cache.CACHE_ENV, str(root))
     native.forget()
     yield root
     mp.undo()
@@ -51,7 +54,7 @@ def test_cache_entry_is_private_and_verified(cplanner, cache):
     assert cache.stat().st_mode & 0o777 == 0o700
     man = json.loads((cplanner.path.parent / "manifest.json").read_text())
     assert man["library"] == cplanner.path.name and man["solver"] == "c"
-    assert man["files"][cplanner.path.name]["sha256"] == build.file_sha256(cplanner.path)
+    assert man["files"][cplanner.path.name]["sha256"] == disk_cache.file_sha256(cplanner.path)
     assert man["spec"]["intervals"] == 6 and man["fingerprint"]
     assert native.compiled_planner(ci.load_robot("irb120"), ProblemSpec()) is cplanner
 
@@ -112,13 +115,13 @@ def test_tampered_library_is_rebuilt_not_loaded(irb120, cache):
     data = bytearray(first.read_bytes())
     data[len(data) // 2] ^= 0xFF
     first.write_bytes(bytes(data))
-    before = build.stats["compiles"]
+    before = disk_cache.stats["compiles"]
     native.forget()
     planner = native.compiled_planner(irb120, SMALL)
-    assert planner is not None and build.stats["compiles"] == before + 1
+    assert planner is not None and disk_cache.stats["compiles"] == before + 1
     assert planner.path != first and not first.exists()
     man = json.loads((planner.path.parent / "manifest.json").read_text())
-    assert man["files"][planner.path.name]["sha256"] == build.file_sha256(planner.path)
+    assert man["files"][planner.path.name]["sha256"] == disk_cache.file_sha256(planner.path)
     target = ci.Target.from_pose(irb120.fk(np.array([0.3, 0.2, -0.1, 0.2, 0.5, 0.1])))
     code, _, _ = planner.plan(target, np.zeros((3, 6)), T)
     assert code in (0, *range(2, 8))
@@ -171,9 +174,54 @@ def test_a_cache_others_can_write_is_not_loaded_from(irb120, tmp_path, monkeypat
     root = tmp_path / "shared"
     root.mkdir()
     root.chmod(0o777)
-    monkeypatch.setenv(build.CACHE_ENV, str(root))
+    monkeypatch.setenv(disk_cache.CACHE_ENV, str(root))
     native.forget()
     with pytest.warns(RuntimeWarning, match="writable by others"):
         assert native.compiled_planner(irb120, SMALL) is None
     assert not list(root.iterdir())
     native.forget()
+
+
+class _FakeRobot:
+    fingerprint = "fake-robot"
+
+
+def _fake_loader(monkeypatch, bound: int) -> list:
+    """native's cache on fakes (no compile): a fresh, empty cache of ``bound`` planners; the
+    list records each structure's intervals as it is loaded."""
+    loaded: list = []
+
+    class Fake:
+        def __init__(self, path, robot, spec):
+            time.sleep(0.01)  # long enough for racing threads to meet in the lock
+            loaded.append(spec.intervals)
+
+    monkeypatch.setattr(native, "_LOADED", OrderedDict())
+    monkeypatch.setattr(native, "MAX_LOADED", bound)
+    monkeypatch.setattr(native, "library", lambda robot, spec: f"lib-{spec.intervals}")
+    monkeypatch.setattr(native, "CompiledPlanner", Fake)
+    return loaded
+
+
+def test_loaded_planners_evict_the_least_recently_used(monkeypatch):
+    """With room for two: a, b loaded; a used again; c evicts b (not a); b is loaded again."""
+    loaded = _fake_loader(monkeypatch, 2)
+    robot = _FakeRobot()
+    a, b, c = (ProblemSpec(3, k, "reach", 1) for k in (4, 5, 6))
+    pa = native.compiled_planner(robot, a)
+    native.compiled_planner(robot, b)
+    assert native.compiled_planner(robot, a) is pa  # a hit: now the most recent
+    native.compiled_planner(robot, c)
+    assert loaded == [4, 5, 6] and len(native._LOADED) == 2
+    assert native.compiled_planner(robot, a) is pa  # kept
+    native.compiled_planner(robot, b)  # evicted: loaded again (and c, the oldest, goes)
+    assert loaded == [4, 5, 6, 5]
+    assert [k[1].intervals for k in native._LOADED] == [4, 5]
+
+
+def test_threads_asking_for_one_structure_load_it_once(monkeypatch):
+    loaded = _fake_loader(monkeypatch, 32)
+    spec = ProblemSpec(3, 4, "reach", 1)
+    with ThreadPoolExecutor(8) as pool:
+        got = list(pool.map(lambda _: native.compiled_planner(_FakeRobot(), spec), range(16)))
+    assert loaded == [4] and all(g is got[0] for g in got)
