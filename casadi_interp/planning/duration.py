@@ -12,12 +12,9 @@ import numpy as np
 from ..nlp.spec import ProblemSpec
 from ..results.result import AttemptRecord, PlanResult
 from ..robot.ik import ik_solutions
-from ..solvers.free_time import descend, ipopt_free_time
-from ..task.task import MIN_TIME_INTERVALS
-from . import seed
+from ..solvers.free_time import ipopt_free_time
 from .attempt import SQP, Attempt, Built, Candidate, Case, Seed, candidate, record, rng
 from .outcome import ResultPlanner, make_result
-from .seeding import branch_guess
 
 
 class SearchPlanner(ResultPlanner, Protocol):
@@ -97,26 +94,13 @@ def velocity_bound(planner: SearchPlanner, case: Case, T: float) -> float:
     return float(np.max(np.where(np.isfinite(t), t, 0.0)))
 
 
-def plan_min_time(planner: SearchPlanner, case: Case, max_duration: float, t_start: float,
-                   raise_on_failure: bool) -> PlanResult:  # fmt: skip
-    """duration="min": the shortest T at which a plan meets every limit on the dense grid.
-    Without via-points, T is a decision variable (:func:`free_time_min`); with them (their
-    times are absolute), bracketing and bisection (:func:`bisect_min_time`)."""
-    primary = planner.attempts(case.spec)[0].solver
-    if case.via or case.spec.formulation != "reach":
-        return bisect_min_time(planner, case, max_duration, t_start, raise_on_failure)
-    if primary in FREE_TIME_ENGINES and primary != SQP:
-        return ipopt_min_time(planner, case, max_duration, t_start, raise_on_failure, primary)
-    return free_time_min(planner, case, max_duration, t_start, raise_on_failure, primary)
-
-
 #: the engines that take T as a decision variable: the free-time SQP and Ipopt on the free-time
 #: form of the same NLP (:attr:`casadi_interp.nlp.problem.Problem.free_time`)
 FREE_TIME_ENGINES = (SQP, "ipopt", "ipopt-lbfgs")
 
 
 
-def _bracket(planner: SearchPlanner, case: Case, max_duration: float,
+def bracket(planner: SearchPlanner, case: Case, max_duration: float,
              engine: str | None = None):  # fmt: skip
     """(lower, found): the velocity bound on T, and a duration the engine (default: the
     primary) plans within a factor 2 above it (``shortest_duration``'s (T, candidate), or
@@ -132,9 +116,9 @@ def ipopt_min_time(planner: SearchPlanner, case: Case, max_duration: float, t_st
     intervals (Ipopt's exact Hessian on k = 24 costs ~40 s to build and ~45 s to solve on
     Table IV, for T* 0.962 s; on k = 6 1.4 s and 0.3 s, T* 1.099 s); the plan at T* must pass
     the dense check (else the bisection)."""
-    lower, found = _bracket(planner, case, max_duration)
+    lower, found = bracket(planner, case, max_duration)
     if found is None:
-        return _no_plan(planner, case, max_duration, t_start, raise_on_failure)
+        return no_plan(planner, case, max_duration, t_start, raise_on_failure)
     T_b, cand_b = found
     spec = cand_b.attempt.spec
     U = cand_b.report.x.reshape(spec.intervals, -1)
@@ -155,7 +139,7 @@ def ipopt_min_time(planner: SearchPlanner, case: Case, max_duration: float, t_st
                        planner.build_time, raise_on_failure)  # fmt: skip
 
 
-def _no_plan(planner: SearchPlanner, case: Case, max_duration: float, t_start: float,
+def no_plan(planner: SearchPlanner, case: Case, max_duration: float, t_start: float,
              raise_on_failure: bool) -> PlanResult:  # fmt: skip
     """Nothing up to max_duration: the full attempts there say why (a failed result)."""
     c = Case(case.X0, case.target, max_duration, case.spec, case.via, case.collision, case.paths)
@@ -164,150 +148,6 @@ def _no_plan(planner: SearchPlanner, case: Case, max_duration: float, t_start: f
                                     f" max_duration = {max_duration:g} s", False))
     return make_result(planner, c, best, records, time.perf_counter() - t_start,
                         planner.build_time + bt, raise_on_failure)  # fmt: skip
-
-
-#: the limits' margin at the constraint points while descending in T: 0.5 % instead of the
-#: fixed-T default 2 % (k = 24 short intervals overshoot little between points); a plan that
-#: fails the dense check is descended again with the default margin
-FINE_MARGIN = 0.005
-#: the tightness check of duration="min": a fresh fixed-T plan at TIGHT·T* must fail
-TIGHT = 0.99
-CHECK_ITERATIONS = 40
-#: ... and gives up after this many elastic steps (an infeasible linearisation each: where the
-#: check failed on Table IV it ran its 40 iterations in elastic mode, 0.9 s on 24 intervals)
-CHECK_ELASTIC = 3
-
-
-def free_time_min(planner: SearchPlanner, case: Case, max_duration: float, t_start: float,
-                  raise_on_failure: bool, engine: str = SQP) -> PlanResult:  # fmt: skip
-    """T as a decision variable: bracket a first duration T_b that the fast attempts plan
-    (growing 1.25× from the velocity bound); plan each other IK branch of the target at
-    1.25·T_b; descend from every one of these plans with the free-time SQP
-    (:mod:`casadi_interp.solvers.free_time`; on the limits with a 0.5 % margin, else the
-    default one) and keep the shortest. The descent cannot change the arm's end configuration,
-    hence the branches. What is guaranteed: the T returned works (dense check) and is a local
-    minimum of the free-time NLP up to the early stop; it is not a global minimum (the
-    benchmark counts how often a plain plan at 0.98·T* still succeeds).
-
-    On an ``engine`` without T as a variable (sqp-gn, slsqp) the search runs on the dense
-    SQP — the same NLP — on the plan's own intervals, and the engine then plans at T* from
-    the SQP's plan: its own plan is the answer when it passes the dense check (else the
-    bisection on the engine). Bisecting on SLSQP alone took 70 s on Table IV; SLSQP on the 24
-    intervals of the SQP's search, 400 s."""
-    lower, found = _bracket(planner, case, max_duration, SQP)
-    if found is None:
-        return _no_plan(planner, case, max_duration, t_start, raise_on_failure)
-    T_b, cand_b = found
-    spec = cand_b.attempt.spec
-    # another engine confirms T* on the plan's own intervals: SLSQP needed 400 s on 24
-    split = 1 if planner._intervals_given or engine != SQP else (
-        -(-MIN_TIME_INTERVALS // spec.intervals))  # fmt: skip
-    k = spec.intervals * split
-    # first the case's own constraint points with the fine margin (cheap), then the points
-    # of the attempt that planned T_b (maybe the dense one) with the default margin
-    tries = [dataclasses.replace(case.spec, intervals=k, margin=FINE_MARGIN),
-             dataclasses.replace(spec, intervals=k)]  # fmt: skip
-    best: tuple[float, Candidate] | None = None
-    how = ""
-    for T0, cand in [(T_b, cand_b), *_branch_plans(planner, case, cand_b, T_b * 1.25,
-                                                    max_duration)]:  # fmt: skip
-        s0 = cand.attempt.spec
-        # the plan on k intervals: the same trajectory, each interval split
-        U = np.repeat(cand.report.x.reshape(s0.intervals, -1), k // s0.intervals, axis=0)
-        for fine in tries:
-            hit = _descend(planner, case, fine, T0, U)
-            if hit is not None and hit[0] < T0:
-                if best is None or hit[0] < best[0]:
-                    best = hit
-                    how = (f"free-time SQP from the plan at {T0:.4g} s on {k} intervals,"
-                           f" {hit[1].report.iterations} iterations, margin {fine.margin:g},"
-                           f" {fine.constraint_points} points per interval")  # fmt: skip
-                break
-    if best is None:  # the descent found nothing shorter that passes: the bisection instead
-        return bisect_min_time(planner, case, max_duration, t_start, raise_on_failure)
-    # the descent stops on a degenerate vertex short of the minimum: a fresh fixed-T solve at
-    # 0.99·T* (steered to the same end state, the smooth objective) often still plans; then
-    # descend again from there, until that solve fails (T* within 1 % of what it finds)
-    for _ in range(4):
-        T_try = TIGHT * best[0]
-        fresh = _steered(planner, case, best[1], T_try, tries[0])
-        if fresh is None:
-            how += f"; a fresh plan at {TIGHT:g}·T* failed"
-            break
-        hit = _descend(planner, case, tries[0], T_try, fresh.trajectory.controls)
-        best = hit if hit is not None and hit[0] < T_try else (T_try, fresh)
-        how += f"; re-descended from a fresh plan at {T_try:.4g} s"
-    T, cand = best
-    spec = dataclasses.replace(case.spec, intervals=cand.attempt.spec.intervals)
-    c = Case(case.X0, case.target, T, spec, case.via, case.collision, case.paths)
-    if engine != SQP:  # the named engine plans at T* itself, from the SQP's plan
-        att = Attempt(f"reach/minimum-time ({engine} at T*)", cand.attempt.spec, Seed.PREVIOUS,
-                      engine)  # fmt: skip
-        own = planner._run(att, c, [cand.report.x])
-        if not own.check.ok:
-            return bisect_min_time(planner, case, max_duration, t_start, raise_on_failure)
-        how += f"; {engine} planned at T* from the SQP's plan"
-        cand = own
-    records = [AttemptRecord("minimum-time search", f"T* = {T:.6g} s ({how}; a local minimum:"
-                             " feasibility is not monotone in T)", True),
-               record(cand, time.perf_counter() - t_start)]  # fmt: skip
-    return make_result(planner, c, cand, records, time.perf_counter() - t_start,
-                       planner.build_time, raise_on_failure)  # fmt: skip
-
-
-def _steered(planner: SearchPlanner, case: Case, best: Candidate, T: float,
-             spec) -> Candidate | None:  # fmt: skip
-    """The fixed-T SQP at T [s] on ``spec`` (the default margin), from a minimum-jerk guess
-    steered to ``best``'s end state: its plan if it passes the dense check."""
-    s = dataclasses.replace(spec, margin=case.spec.margin)
-    end = best.trajectory.state(best.trajectory.duration)
-    end[2:] = 0.0
-    guess = seed.steer_controls(s.order, s.intervals, case.X0, end, T).ravel()
-    c = Case(case.X0, case.target, T, s, (), case.collision, case.paths)
-    built = planner._build(s, SQP)
-    p = c.params(built)
-    # a check, not the plan: 40 iterations (where it plans it converges in ~10–30; a failure
-    # otherwise runs the SQP's 100 in elastic mode, ~1 s on 24 intervals)
-    rep = built.backend.solve(guess, p, max_iter=CHECK_ITERATIONS,
-                              max_elastic=CHECK_ELASTIC)  # type: ignore[call-arg]
-    attempt = Attempt("reach/steered (minimum time)", s, Seed.IK, SQP)
-    cand = candidate(planner.robot, built, attempt, c, p, rep)
-    return cand if cand.check.ok else None
-
-
-def _branch_plans(planner: SearchPlanner, case: Case, cand_b: Candidate, T: float,
-                  max_duration: float,
-                  branches: int = 3) -> list[tuple[float, Candidate]]:  # fmt: skip
-    """Plans at T [s] (the fast SQP attempt, steered to each of the nearest ``branches`` IK
-    solutions whose configuration differs from ``cand_b``'s end) that pass the dense check."""
-    if T > max_duration:
-        return []
-    robot, s = planner.robot, cand_b.attempt.spec
-    q_end = cand_b.trajectory.state(cand_b.trajectory.duration)[0]
-    sols = ik_solutions(robot, case.target, rng(7), q_ref=case.X0[0]) or []
-    c = Case(case.X0, case.target, T, s, case.via, case.collision, case.paths)
-    attempt = Attempt("reach/ik-seeded (minimum time)", s, Seed.IK, SQP)
-    out = []
-    for q_star in sols[:branches]:
-        if np.max(np.abs(q_star - q_end)) < 1e-3:
-            continue  # the bracketing plan's own branch
-        cand = planner._run(attempt, c, [branch_guess(robot, c, q_star)])
-        if cand.check.ok:
-            out.append((T, cand))
-    return out
-
-
-def _descend(planner: SearchPlanner, case: Case, spec, T0: float,
-             U0: np.ndarray) -> tuple[float, Candidate] | None:  # fmt: skip
-    """The free-time SQP on ``spec``'s rows from the plan U0 (k, m) at T0 [s]: (T, its plan)
-    if the plan passes the dense check."""
-    built = planner._build(spec, SQP)
-    p = Case(case.X0, case.target, T0, spec, (), case.collision, case.paths).params(built)
-    sol = descend(built.backend, p, T0, U0, max_iter=40)  # type: ignore[arg-type]
-    c = Case(case.X0, case.target, sol.T, spec, (), case.collision, case.paths)
-    attempt = Attempt("reach/minimum-time", spec, Seed.PREVIOUS, SQP)
-    cand = candidate(planner.robot, built, attempt, c, c.params(built), sol.report)
-    return (sol.T, cand) if cand.check.ok else None
 
 
 def bisect_min_time(planner: SearchPlanner, case: Case, max_duration: float, t_start: float,
@@ -321,7 +161,7 @@ def bisect_min_time(planner: SearchPlanner, case: Case, max_duration: float, t_s
     found = shortest_duration(planner, case, lower=lower / 1.25, upper=max_duration,
                                    rel_tol=0.01, abs_tol=0.005, budget=60.0)  # fmt: skip
     if found is None:
-        return _no_plan(planner, case, max_duration, t_start, raise_on_failure)
+        return no_plan(planner, case, max_duration, t_start, raise_on_failure)
     T, cand = found
     # the search's feasibility test runs the fast attempts only; every attempt (IK seeds, Ipopt)
     # may still plan a little shorter: step down by 2 % while the full plan succeeds, so that

@@ -54,8 +54,8 @@ from .attempt import (
     record,
     with_report,
 )
-from .duration import plan_min_time
 from .inputs import make_case
+from .min_time import plan_min_time
 from .outcome import make_result
 from .progress import reporting
 from .seeding import Seeders

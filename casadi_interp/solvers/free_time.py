@@ -68,29 +68,59 @@ def time_ctx(backend: SqpBackend, p: np.ndarray, T: float, tau0=None) -> dict:
     """The rows' context at duration T [s] for the variables (vec W, T), with the ∂/∂T maps
     that :meth:`SqpBackend.blocks` turns into the T column (``tau0``: the start's torques,
     if known)."""
-    n, k = backend.n, backend.k
-    X0, gp, times, _ = backend.unpack(np.asarray(p, float))
-    if times.size:
-        raise SolverError("free time: via-points are not handled (their times are absolute)")
-    Cx, Cu, gCx, gCu = _unit_maps(n, k, tuple(backend.fracs))
-    nd = Cx.shape[0]
-    r = np.arange(nd)[:, None, None].astype(float)
-    c = np.arange(n)[None, None, :].astype(float)
-    sx, dsx = T ** (c - r), (c - r) * T ** (c - r - 1)
-    su, dsu = T ** (-r), -r * T ** (-r - 1)
-    # the linear rows: G(T) = T^(-r) G(1) row by row (r the row's derivative), so only the
-    # offsets and bounds are built per T, with no control columns (Cu[..., :0])
-    G1, fam, labels = _unit_rows(backend, X0, Cx, Cu, gCx, gCu)
-    none, gnone = Cu[..., :0], gCu[..., :0]
-    _, c0, lo, hi, _ = backend._linear_blocks(X0, Cx * sx, none, (gCx * sx)[:, 0],
-                                              gnone[:, 0], labels=False)  # fmt: skip
-    dc = backend._linear_blocks(X0, Cx * dsx, none, (gCx * dsx)[:, 0], gnone[:, 0],
-                                labels=False)[1]  # fmt: skip
-    lin = (G1 * (T ** -fam)[:, None], c0, lo, hi, labels)
-    ctx = backend.maps_ctx(X0, gp, Cx * sx, Cu * su, gCx * sx, gCu * su, lin=lin, tau0=tau0)
-    ctx.update({"doff": (Cx * dsx) @ X0, "dCu": Cu * dsu, "dgoff": (gCx * dsx) @ X0,
-                "dgCu": gCu * dsu, "dlin": (G1 * (-fam * T ** (-fam - 1))[:, None], dc)})
-    return ctx
+    return TimeRows(backend, p, tau0).ctx(T)
+
+
+class TimeRows:
+    """What :func:`time_ctx` needs that does not depend on T, for one back-end and start:
+    the linear rows' bounds and their offsets split by the start's derivative c (an offset
+    scales as T^(c−r)), the torque bounds; ``ctx(T)`` then only rescales. Built once per
+    descent: every trial point of the line search changes T."""
+
+    def __init__(self, backend: SqpBackend, p: np.ndarray, tau0=None):
+        n, k = backend.n, backend.k
+        X0, gp, times, _ = backend.unpack(np.asarray(p, float))
+        if times.size:
+            raise SolverError("free time: via-points are not handled (their times are absolute)")
+        self.backend, self.X0, self.n = backend, X0, n
+        self.maps = Cx, Cu, gCx, gCu = _unit_maps(n, k, tuple(backend.fracs))
+        nd = Cx.shape[0]
+        self.r = np.arange(nd)[:, None, None].astype(float)
+        self.c = np.arange(n)[None, None, :].astype(float)
+        # the linear rows: G(T) = T^(-r) G(1) row by row (r the row's derivative), and the
+        # offsets Σ_c T^(c−r) K_c with K_c the part of X0's row c (no control columns)
+        self.G1, self.fam, self.labels = _unit_rows(backend, X0, Cx, Cu, gCx, gCu)
+        none, gnone = Cu[..., :0], gCu[..., :0]
+        parts = []
+        for c in range(n):
+            Xc = np.zeros_like(X0)
+            Xc[c] = X0[c]
+            parts.append(backend._linear_blocks(Xc, Cx, none, gCx[:, 0], gnone[:, 0],
+                                                labels=False)[1])  # fmt: skip
+        self.K = np.array(parts)  # (n, rows)
+        self.lo, self.hi = backend._linear_blocks(X0, Cx, none, gCx[:, 0], gnone[:, 0],
+                                                  labels=False)[2:4]  # fmt: skip
+        self.expo = np.arange(n)[:, None] - self.fam[None, :]  # (n, rows): c − r
+        lin = (self.G1, self.K.sum(axis=0), self.lo, self.hi, self.labels)
+        self.base = backend.maps_ctx(X0, gp, Cx, Cu, gCx, gCu, lin=lin, tau0=tau0)
+
+    def ctx(self, T: float) -> dict:
+        """The rows' context at T [s] (see :func:`time_ctx`)."""
+        Cx, Cu, gCx, gCu = self.maps
+        r, c, X0, fam = self.r, self.c, self.X0, self.fam
+        sx, dsx = T ** (c - r), (c - r) * T ** (c - r - 1)
+        su, dsu = T ** (-r), -r * T ** (-r - 1)
+        e = self.expo
+        c0 = np.sum(T**e * self.K, axis=0)
+        dc = np.sum(e * T ** (e - 1) * self.K, axis=0)
+        Cxs, gCxs = Cx * sx, gCx * sx
+        ctx = dict(self.base)
+        ctx.update({"off": Cxs @ X0, "Cu": Cu * su, "goff": gCxs @ X0, "gCu": gCu * su,
+                    "lin": (self.G1 * (T ** -fam)[:, None], c0, self.lo, self.hi, self.labels),
+                    "doff": (Cx * dsx) @ X0, "dCu": Cu * dsu, "dgoff": (gCx * dsx) @ X0,
+                    "dgCu": gCu * dsu,
+                    "dlin": (self.G1 * (-fam * T ** (-fam - 1))[:, None], dc)})  # fmt: skip
+        return ctx
 
 
 _ROWS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
@@ -121,6 +151,7 @@ def descend(backend: SqpBackend, p: np.ndarray, T0: float, U0: np.ndarray, *,
     rho = 20.0 / T0
     T_lo = max(lower, 0.05 * T0)
     tau0 = backend.start_torque(backend.unpack(np.asarray(p, float))[0])
+    rows = TimeRows(backend, p, tau0)
 
     B = np.diag(np.r_[np.full(km, delta), rho])  # the Lagrangian's curvature, by BFGS
     last: dict = {}
@@ -130,7 +161,7 @@ def descend(backend: SqpBackend, p: np.ndarray, T0: float, U0: np.ndarray, *,
         W, T = x[:-1], float(x[-1])
         if T <= 0.5 * T_lo:  # far below the bound: maps blow up; reject the trial point
             return np.inf, None, None, np.full(n_rows, np.nan), None, np.inf
-        ctx = time_ctx(backend, p, T, tau0)
+        ctx = rows.ctx(T)
         blocks, loss = backend.blocks(W, ctx, jac)
         g = np.concatenate([b.value for b in blocks] + [[T]])
         if not jac:
@@ -148,7 +179,7 @@ def descend(backend: SqpBackend, p: np.ndarray, T0: float, U0: np.ndarray, *,
         last.update(x=x.copy(), J=J)
         return T, np.r_[np.zeros(km), 1.0], B, g, J, float(loss[0])
 
-    blocks, _ = backend.blocks(W0, time_ctx(backend, p, T0, tau0), jac=False)
+    blocks, _ = backend.blocks(W0, rows.ctx(T0), jac=False)
     n_rows = sum(b.value.size for b in blocks) + 1
     lo = np.concatenate([b.lo for b in blocks] + [[T_lo]])
     hi = np.concatenate([b.hi for b in blocks] + [[np.inf]])
