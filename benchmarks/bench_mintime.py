@@ -5,7 +5,7 @@
 Table IV (IRB-120, start and target of the paper, full pose and twist). For each method: T*,
 the median wall time over --runs (each run a fresh plan call; built problems are cached
 after a warm-up run), T* checked independently by Pinocchio on a 1 kHz grid (torque,
-velocity) and whether a plain plan at 0.98·T* on the same intervals fails.
+velocity) and whether a plain plan at 0.98·T* and at 0.97·T* on the same intervals fails.
 
 - duration="min" (the library: bracketing at k = 6, then the free-time SQP on 24 intervals);
 - the same search forced to bisect (casadi_interp.planning.duration.bisect_min_time) at k = 6;
@@ -102,10 +102,12 @@ def main(argv=None) -> int:
         T, k = res.problem["duration"], res.problem["intervals"]
         tau, vel = pin_ratios(robot, res)
         short = ci.plan(robot, target, 0.98 * T, intervals=k, raise_on_failure=False)
+        short97 = ci.plan(robot, target, 0.97 * T, intervals=k, raise_on_failure=False)
         rows.append((name, res.success, T, k, med, med / base, tau, vel, not short.success))
         print(f"{name:26s} ok {res.success!s:5s} T* {T:.4f} s  k {k:2d}  median {med:6.2f} s"
               f" = {med / yard:.2f} Y ({med / base:4.1f}× duration=\"min\")  max τ/τmax {tau:.4f}"
-              f"  max q̇/vmax {vel:.4f}  plan at 0.98 T* fails: {not short.success}", flush=True)
+              f"  max q̇/vmax {vel:.4f}  plan at 0.98 T* fails: {not short.success}, at 0.97 T*:"
+              f" {not short97.success}", flush=True)
     for name in ("irb120", "ur5"):
         random_cases(ci.load_robot(name), a.n)
     return 0

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
+from typing import cast
 
 import numpy as np
 
@@ -12,6 +13,7 @@ from ..nlp.spec import ProblemSpec
 from ..results.result import AttemptRecord, PlanResult
 from ..robot.ik import ik_solutions
 from ..solvers.free_time import descend
+from ..solvers.sqp import SqpBackend
 from ..task.task import MIN_TIME_INTERVALS
 from . import seed
 from .attempt import SQP, Attempt, Candidate, Case, Seed, candidate, record, rng
@@ -24,15 +26,15 @@ from .duration import (
     no_plan,
 )
 from .outcome import make_result
-from .seeding import branch_guess
 
 #: the limits' margin at the constraint points in the first descent: 0.5 % instead of the fixed-T
 #: default 2 % (k = 24 short intervals overshoot little between points); a descent whose plan
 #: fails the dense check is descended again from that plan with the next margin
 FINE_MARGINS = (0.005, 0.02)
 #: ... and after a fresh fixed-T plan (from it the descent goes further, and overshoots more:
-#: 0.4–0.8 % at 0.5 % on Table IV)
-HOP_MARGINS = (0.01, 0.02)
+#: 0.4–0.8 % at 0.5 % on Table IV); where 1 % fails too, the fresh plan is kept (a re-descent
+#: at 2 % from there ended within 0.01 % of its T on the random targets, for ~0.25 s)
+HOP_MARGINS = (0.01,)
 #: the fresh fixed-T plan at TIGHT·T*: where it plans (the dense check), T* moves there and the
 #: descent runs again from it
 TIGHT = 0.99
@@ -41,10 +43,21 @@ HOPS = 3
 #: iterations without the SQP's convergence; where none exists the SQP's linearisation is
 #: infeasible at once and elastic steps (each a large soft QP) follow, so it stops at the second
 HOP_ITERATIONS, HOP_ELASTIC = 20, 1
-#: the descent starts at this factor times the velocity bound, from a minimum-jerk guess (not
-#: a plan: the free-time SQP restores feasibility by raising T, 4–6 iterations on Table IV from
-#: anywhere in 0.55–1.2 s)
+#: every descent starts at this factor times the velocity bound, from a minimum-jerk guess (not
+#: a plan: the free-time SQP restores feasibility by raising T; 4–6 iterations on Table IV from
+#: anywhere in 0.55–1.2 s). Where it ends depends on the start (a degenerate vertex): from
+#: 0.9 times the ranking's T (~T*) the QPs were cheaper, but Table IV ended at 0.967 s, from
+#: here at 0.960 s
 START = 1.5
+#: the IK branches whose descents are ranked on RANK_INTERVALS intervals (the descent cannot
+#: change the arm's end configuration)
+BRANCHES, RANK_INTERVALS = 4, 6
+#: the IK's damped least-squares iterations for the branches (its default 150 is for seeds that
+#: must converge; the starts that do so here within 60, the others only cost time: 0.2 -> 0.08 s)
+IK_ITERATIONS = 60
+#: a descent gives up at its second elastic step (from a guess T rises instead; on a UR5 wrist
+#: at q5 = 0 the linearisation stayed infeasible and the descent ran 40 of them, ~3 s)
+DESCENT_ELASTIC = 1
 #: the stage-1 duration for the end state: short enough that eq. (12) converges (on Table IV it
 #: stalls at 10 s), else max_duration
 STAGE1_T = 2.0
@@ -85,21 +98,17 @@ def free_time_min(planner: SearchPlanner, case: Case, max_duration: float, t_sta
     given = planner._intervals_given or engine != SQP
     k = case.spec.intervals if given else max(case.spec.intervals, MIN_TIME_INTERVALS)
     spec = dataclasses.replace(case.spec, intervals=k)
-    start = _end_state(planner, case, max_duration)
-    found = None if start is None else _descend_from(planner, case, spec, start, max_duration)
+    found = None
+    for _, end in _ranked(planner, case, _end_states(planner, case, max_duration))[:2]:
+        found = _descend_from(planner, case, spec, end, max_duration)
+        if found is not None:
+            break
     if found is None:
         return bracketed_min(planner, case, max_duration, t_start, raise_on_failure, engine)
     best, how = found
     best, more = _hops(planner, case, spec, best)
-    how += more
-    for T0, cand in _branch_plans(planner, case, best[1], best[0] * 1.25, max_duration):
-        U = np.repeat(cand.report.x.reshape(cand.attempt.spec.intervals, -1),
-                      k // cand.attempt.spec.intervals, axis=0)  # fmt: skip
-        hit = _descend(planner, case, spec, FINE_MARGINS, T0, U)
-        if hit is not None and hit[0] < best[0]:
-            best = hit
-            how = f"free-time SQP from an IK branch's plan at {T0:.4g} s on {k} intervals"
-    return _finish(planner, case, best, how, engine, max_duration, t_start, raise_on_failure)
+    return _finish(planner, case, best, how + more, engine, max_duration, t_start,
+                   raise_on_failure)  # fmt: skip
 
 
 def _finish(planner: SearchPlanner, case: Case, best: tuple[float, Candidate], how: str,
@@ -124,31 +133,67 @@ def _finish(planner: SearchPlanner, case: Case, best: tuple[float, Candidate], h
                        planner.build_time, raise_on_failure)  # fmt: skip
 
 
-def _end_state(planner: SearchPlanner, case: Case, max_duration: float) -> np.ndarray | None:
-    """The end state (order, dof) a descent is steered to: stage 1's (eq. 12 at the knots) at
-    STAGE1_T, else at max_duration, else the nearest IK branch's; None if none."""
+def _end_states(planner: SearchPlanner, case: Case, max_duration: float) -> list[np.ndarray]:
+    """End states (order, dof) a descent can be steered to: the nearest :data:`BRANCHES` IK
+    branches of the target (q̇ meeting its twist), else stage 1's (eq. 12 at the knots, no IK)
+    at STAGE1_T or at max_duration; [] if none."""
+    sols = ik_solutions(planner.robot, case.target, rng(7), q_ref=case.X0[0],
+                        iters=IK_ITERATIONS)  # fmt: skip
+    out = []
+    for q in sols[:BRANCHES]:
+        end = np.zeros_like(case.X0)
+        end[0] = q
+        if end.shape[0] >= 2:
+            end[1] = seed.goal_velocity(planner.robot, q, case.target)
+        out.append(end)
+    if out:
+        return out
     for T in dict.fromkeys((min(STAGE1_T, max_duration), max_duration)):
         c = Case(case.X0, case.target, T, case.spec, (), case.collision, case.paths)
         end, loss, _, _ = planner._stage1(c)
         if loss <= 1e-4:
-            return end
-    sols = ik_solutions(planner.robot, case.target, rng(7), q_ref=case.X0[0])
-    if not sols:
-        return None
-    end = np.zeros_like(case.X0)
-    end[0] = sols[0]
-    if end.shape[0] >= 2:
-        end[1] = seed.goal_velocity(planner.robot, sols[0], case.target)
-    return end
+            return [end]
+    return []
+
+
+def _lower(planner: SearchPlanner, case: Case, end: np.ndarray) -> float:
+    """The velocity bound on T to ``end`` [s]: no joint covers its travel faster."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = np.abs(end[0] - case.X0[0]) / planner.robot.v_max
+    return float(np.max(np.where(np.isfinite(t), t, 0.0)))
+
+
+def _ranked(planner: SearchPlanner, case: Case,
+            ends: list[np.ndarray]) -> list[tuple[float, np.ndarray]]:  # fmt: skip
+    """(T, end state), shortest first: each end state's T from the free-time SQP on
+    :data:`RANK_INTERVALS` intervals (~20 ms each; no dense check: only the order counts).
+    On 10 random IRB-120 and UR5 targets the shortest there was the branch whose descent on 24
+    intervals was shortest, or within 0.1 % of it, except where that descent failed (a wrist
+    at q5 = 0): the caller then takes the next."""
+    if len(ends) <= 1:
+        return [(0.0, e) for e in ends]
+    s = dataclasses.replace(case.spec, intervals=max(case.spec.order, RANK_INTERVALS),
+                            margin=FINE_MARGINS[0])  # fmt: skip
+    built = planner._build(s, SQP)
+    out = []
+    for end in ends:
+        lower = _lower(planner, case, end)
+        T0 = max(START * lower, 0.1)
+        p = Case(case.X0, case.target, T0, s, (), case.collision, case.paths).params(built)
+        U = seed.steer_controls(s.order, s.intervals, case.X0, end, T0)
+        sol = descend(cast(SqpBackend, built.backend), p, T0, U, lower=lower, max_iter=20,
+                      max_elastic=2)  # fmt: skip
+        hist = sol.report.violation_history
+        if hist and hist[-1] <= 1e-6:
+            out.append((sol.T, end))
+    return sorted(out, key=lambda e: e[0])
 
 
 def _descend_from(planner: SearchPlanner, case: Case, spec: ProblemSpec, end: np.ndarray,
                   max_duration: float) -> tuple[tuple[float, Candidate], str] | None:  # fmt: skip
     """((T, plan), how): the descent from the minimum-jerk guess to ``end`` at START times
     the velocity bound, if its plan passes the dense check within max_duration."""
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t = np.abs(end[0] - case.X0[0]) / planner.robot.v_max
-    lower = float(np.max(np.where(np.isfinite(t), t, 0.0)))
+    lower = _lower(planner, case, end)
     T0 = min(max(START * lower, 0.1), max_duration)
     U = seed.steer_controls(spec.order, spec.intervals, case.X0, end, T0)
     hit = _descend(planner, case, spec, FINE_MARGINS, T0, U, lower)
@@ -195,29 +240,6 @@ def _steered(planner: SearchPlanner, case: Case, best: Candidate, T: float,
     return cand if cand.check.ok else None
 
 
-def _branch_plans(planner: SearchPlanner, case: Case, best: Candidate, T: float,
-                  max_duration: float,
-                  branches: int = 3) -> list[tuple[float, Candidate]]:  # fmt: skip
-    """Plans at T [s] (the fast SQP attempt on the case's intervals, steered to each of the
-    nearest ``branches`` IK solutions whose configuration differs from ``best``'s end) that
-    pass the dense check."""
-    if T > max_duration:
-        return []
-    robot, s = planner.robot, case.spec
-    q_end = best.trajectory.state(best.trajectory.duration)[0]
-    sols = ik_solutions(robot, case.target, rng(7), q_ref=case.X0[0]) or []
-    c = Case(case.X0, case.target, T, s, case.via, case.collision, case.paths)
-    attempt = Attempt("reach/ik-seeded (minimum time)", s, Seed.IK, SQP)
-    out = []
-    for q_star in sols[:branches]:
-        if np.max(np.abs(q_star - q_end)) < 1e-3:
-            continue  # the descent's own branch
-        cand = planner._run(attempt, c, [branch_guess(robot, c, q_star)])
-        if cand.check.ok:
-            out.append((T, cand))
-    return out
-
-
 def _descend(planner: SearchPlanner, case: Case, spec: ProblemSpec, margins, T0: float,
              U0: np.ndarray, lower: float = 0.0) -> tuple[float, Candidate] | None:  # fmt: skip
     """The free-time SQP on ``spec``'s rows from U0 (k, m) at T0 [s], with each of
@@ -227,7 +249,8 @@ def _descend(planner: SearchPlanner, case: Case, spec: ProblemSpec, margins, T0:
         s = dataclasses.replace(spec, margin=margin)
         built = planner._build(s, SQP)
         p = Case(case.X0, case.target, T0, s, (), case.collision, case.paths).params(built)
-        sol = descend(built.backend, p, T0, U0, lower=lower, max_iter=40)  # type: ignore[arg-type]
+        sol = descend(cast(SqpBackend, built.backend), p, T0, U0, lower=lower, max_iter=40,
+                      max_elastic=DESCENT_ELASTIC)  # fmt: skip
         c = Case(case.X0, case.target, sol.T, s, (), case.collision, case.paths)
         attempt = Attempt("reach/minimum-time", s, Seed.PREVIOUS, SQP)
         cand = candidate(planner.robot, built, attempt, c, c.params(built), sol.report)

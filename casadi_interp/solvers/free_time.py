@@ -141,9 +141,11 @@ def _unit_rows(backend: SqpBackend, X0, Cx, Cu, gCx, gCu) -> tuple[np.ndarray, n
 
 
 def descend(backend: SqpBackend, p: np.ndarray, T0: float, U0: np.ndarray, *,
-            lower: float = 0.0, max_iter: int = 60) -> FreeTimeSolution:  # fmt: skip
-    """From the plan U0 (k, m) at T0 [s] (parameters p, whose T is ignored) to a locally
-    minimal T >= ``lower``."""
+            lower: float = 0.0, max_iter: int = 60,
+            max_elastic: int = 0) -> FreeTimeSolution:  # fmt: skip
+    """From the plan (or guess) U0 (k, m) at T0 [s] (parameters p, whose T is ignored) to a
+    locally minimal T >= ``lower``; ``max_elastic``: give up after that many elastic steps
+    (0 = never)."""
     t0 = time.perf_counter()
     n, km = backend.n, backend.k * backend.m
     W0 = np.asarray(U0, float).ravel() * T0**n
@@ -183,7 +185,8 @@ def descend(backend: SqpBackend, p: np.ndarray, T0: float, U0: np.ndarray, *,
     n_rows = sum(b.value.size for b in blocks) + 1
     lo = np.concatenate([b.lo for b in blocks] + [[T_lo]])
     hi = np.concatenate([b.hi for b in blocks] + [[np.inf]])
-    opts = sqp_core.Options(max_iter=max_iter, tol_step=1e-7, curvature=True, f_stall=1e-4)
+    opts = sqp_core.Options(max_iter=max_iter, tol_step=1e-7, curvature=True, f_stall=1e-4,
+                            max_elastic=max_elastic)  # fmt: skip
     try:
         res = sqp_core.solve(evaluate, np.r_[W0, T0], lo, hi, opts)
     except (ValueError, np.linalg.LinAlgError) as e:
