@@ -315,12 +315,11 @@ def test_top_level_keeps_only_the_base_modules():
 
 #: one concept per module, each readable in one sitting
 MAX_MODULE_LINES = 300
-# Modules still over it, being edited by others: remove an entry when its module is split (the
+# Modules still over it (not yet cut): remove an entry when its module is split (the
 # test fails on an entry that is no longer over).
 OVERSIZED_LEFT = {
     "solvers/sqp.py",
     "solvers/cplan.py",
-    "planning/duration.py",
     "planning/planner.py",
 }
 
