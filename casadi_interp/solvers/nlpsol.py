@@ -107,8 +107,12 @@ class NlpsolBackend:
             opts = {**common, "qpsol": "qpoases", "max_iter": max_iter,
                     "print_header": verbose, "print_iteration": verbose, "print_status": verbose,
                     "hess_lag": self._gn_hessian(),
+                    # every bound starts inactive (qpOASES' default is "lower"): from a
+                    # stage-1 guess with via-points the first QP's TQ factorisation divided by
+                    # zero and sqpmethod stopped after one iteration (via position and via q)
                     "qpsol_options": {"printLevel": "tabular" if verbose else "none",
-                                      "error_on_fail": False}}  # fmt: skip
+                                      "error_on_fail": False,
+                                      "initialStatusBounds": "inactive"}}  # fmt: skip
             if getattr(self.problem, "paths", None) is not None:  # their curvature: indefinite
                 opts["convexify_strategy"] = "regularize"
             with _quiet_stdout(not verbose):
