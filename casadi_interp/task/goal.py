@@ -169,10 +169,12 @@ def goal_spec(target: Target | JointTarget, dof: int) -> GoalSpec:
 
 def _basis(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Two unit vectors completing the unit ``a`` to an orthonormal basis."""
-    helper = np.eye(3)[int(np.argmin(np.abs(a)))]
-    e1 = np.cross(a, helper)
+    x, y, z = (float(v) for v in a)
+    i = int(np.argmin(np.abs(a)))  # a x (the unit vector of a's smallest component)
+    e1 = np.array([(0.0, z, -y), (-z, 0.0, x), (y, -x, 0.0)][i])
     e1 /= np.linalg.norm(e1)
-    return e1, np.cross(a, e1)
+    e2 = np.array([y * e1[2] - z * e1[1], z * e1[0] - x * e1[2], x * e1[1] - y * e1[0]])
+    return e1, e2  # (np.cross: ~50 us a call, a tenth of a compiled plan's Python)
 
 
 def goal_params(target: Target | JointTarget, dof: int) -> np.ndarray:
