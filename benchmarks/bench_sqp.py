@@ -26,7 +26,7 @@ from random_targets import witnessed_targets  # noqa: E402
 import casadi_interp as ci  # noqa: E402
 from casadi_interp.check import verify  # noqa: E402
 from casadi_interp.planning import planner as planner_mod  # noqa: E402
-from casadi_interp.solvers import sqp, sqp_core  # noqa: E402
+from casadi_interp.solvers import sqp, sqp_core, sqp_function  # noqa: E402
 
 TIMERS: dict[str, list[float]] = {}
 
@@ -45,7 +45,8 @@ def _timed(name, fn):
 def _instrument():
     sqp_core._qp = _timed("QP (DAQP)", sqp_core._qp)
     sqp_core._elastic_qp = _timed("QP (DAQP)", sqp_core._elastic_qp)
-    sqp.SqpBackend.nonlinear = _timed("nonlinear function", sqp.SqpBackend.nonlinear)
+    sqp_function.SqpFunction.evaluate = _timed("nonlinear function",
+                                               sqp_function.SqpFunction.evaluate)
     sqp.SqpBackend.solve = _timed("SQP solve (all)", sqp.SqpBackend.solve)
     verify.check = _timed("dense check", verify.check)
     planner_mod.verify.check = verify.check

@@ -1,7 +1,7 @@
 """The generated C planner's sources (``casadi_interp_plan.{h,c}``) and its ctypes binding.
 
 The SQP's nonlinear functions are CasADi-generated from the dense SQP back-ends' own MX graphs
-(``SqpBackend.fn_mx`` / ``fn_val_mx`` with their real inputs Q, Q̇, Q̈, QG, Q̇G, GP, and
+(``SqpFunction.fn_mx`` / ``fn_val_mx`` with their real inputs Q, Q̇, Q̈, QG, Q̇G, GP, and
 ``goal_hess``; ``casadi_interp_plan_fns.{h,c}``: RNEA per point run in a loop, not unrolled), so
 every task the SQP plans — goals at T and at via times, distance rows, path rows — is stated
 once; the sizes, the goal rows' bounds, the distance bound, the smooth end's orders and every
@@ -69,15 +69,15 @@ def backends(robot, spec: ProblemSpec) -> tuple[SqpBackend, SqpBackend]:
 
 def plan_functions(robot, spec: ProblemSpec, bes=None) -> list[ca.Function]:
     """The C planner's CasADi functions: the SQP back-ends' own stage-1 and reach functions
-    (``SqpBackend.fn_mx`` / ``fn_val_mx``: (Q, Q̇, Q̈ at the points, goal states QG, Q̇G, the
+    (``SqpFunction.fn_mx`` / ``fn_val_mx``: (Q, Q̇, Q̈ at the points, goal states QG, Q̇G, the
     goal/obstacle/path numbers GP)), the reach goal rows' curvature (``goal_hess``), RNEA and
     FK+twist for the dense check."""
     bes = bes or backends(robot, spec)
     fns = []
     for tag, be in zip(("s1", "s2"), bes):
-        fns += [_renamed(be.fn_mx, f"ci_plan_{tag}_nl"),
-                _renamed(be.fn_val_mx, f"ci_plan_{tag}_val")]  # fmt: skip
-    fns.append(_renamed(bes[1].goal_hess, "ci_plan_s2_gh"))
+        fns += [_renamed(be.function.fn_mx, f"ci_plan_{tag}_nl"),
+                _renamed(be.function.fn_val_mx, f"ci_plan_{tag}_val")]  # fmt: skip
+    fns.append(_renamed(bes[1].function.goal_hess, "ci_plan_s2_gh"))
     m = robot.dof
     q, qd, qdd = (ca.SX.sym(n, m) for n in ("q", "qd", "qdd"))
     fns.append(ca.Function("ci_plan_rnea", [q, qd, qdd],
@@ -85,7 +85,7 @@ def plan_functions(robot, spec: ProblemSpec, bes=None) -> list[ca.Function]:
     T, tw = robot.symbolic["fk_twist"](q, qd)
     fns.append(ca.Function("ci_plan_fkt", [q, qd], [T, tw]))
     be = bes[1]
-    if be.n_dist:  # the same distance rows at one state, for the dense check
+    if be.function.n_dist:  # the same distance rows at one state, for the dense check
         op = ca.SX.sym("op", be.problem.n_obstacle)
         dist, _ = be.collision.rows(robot, q, op)
         fns.append(ca.Function("ci_plan_dist", [q] + ([op] if op.numel() else []), [dist]))
@@ -186,25 +186,27 @@ def _ints(name: str, values) -> str:
 
 def _task_data(robot, spec: ProblemSpec, bes) -> list[str]:
     """The task's sizes and bounds, read from the back-ends: the goal rows' bounds
-    (``end_lo``/``end_hi``), the distance rows' (``rules.distance_bound``), the smooth end's
-    orders (``rules.smooth_end_orders``), stage 1's Euler-angle rows (``Problem.angle_rows``)
-    and, for the classic task, the fixed part of a full target's goal numbers."""
+    (``SqpFunction.end_lo``/``end_hi``), the distance rows' (``rules.distance_bound``), the
+    smooth end's orders (``rules.smooth_end_orders``), stage 1's Euler-angle rows
+    (``Problem.angle_rows``) and, for the classic task, the fixed part of a full target's goal
+    numbers."""
     b1, b2 = bes
+    f1, f2 = b1.function, b2.function
     coll = b2.collision
-    angles = np.zeros(b1.ne, int)
+    angles = np.zeros(f1.ne, int)
     angles[b1.problem.angle_rows] = 1
     orders = list(rules.smooth_end_orders(spec)) if b2.end == "smooth" else []
     gp = goal_params(Target(np.zeros(3), np.eye(3), np.zeros(3), np.zeros(3)), robot.dof)
     cl = classic(spec)
     return [f"#define G {len(b2.goals)}", f"#define NGP2 {b2.problem.n_goal}",
-            f"#define NE1 {b1.ne}", f"#define NE2 {b2.ne}", f"#define ND {b2.n_dist}",
-            f"#define NPR {b2.n_path}", f"#define NSE {len(orders)}",
+            f"#define NE1 {f1.ne}", f"#define NE2 {f2.ne}", f"#define ND {f2.n_dist}",
+            f"#define NPR {f2.n_path}", f"#define NSE {len(orders)}",
             f"#define CLASSIC {int(cl)}", f"#define NOBS {b2.problem.n_obstacle}",
             f"#define GP_OBS {b2.problem.n_goal_only}",
             f"#define CLEARANCE {_c(coll.clearance) if coll else '0.0'}",
             f"#define DIST_LO {_c(rules.distance_bound(coll.clearance)) if coll else '0.0'}",
             _ints("SMOOTH_ORDERS", orders), _ints("S1_ANGLE", angles),
-            _arr("END_LO", b2.end_lo, "[NE2]"), _arr("END_HI", b2.end_hi, "[NE2]"),
+            _arr("END_LO", f2.end_lo, "[NE2]"), _arr("END_HI", f2.end_hi, "[NE2]"),
             *([_arr("CLASSIC_GP", gp, "[NGP2]")] if cl else [])]  # fmt: skip
 
 def planner_sources(robot, spec: ProblemSpec) -> dict[str, str]:
