@@ -62,7 +62,7 @@ from casadi_interp.compiled import cache
 from casadi_interp.motion.trajectory import Trajectory  # noqa: E402
 from casadi_interp.nlp.spec import ProblemSpec  # noqa: E402
 from casadi_interp.solvers import native  # noqa: E402
-from casadi_interp.solvers.cplan import CPlanner  # noqa: E402
+from casadi_interp.solvers.cplan_ctypes import CPlanner  # noqa: E402
 
 CFLAGS = ["-std=c99", "-O2", "-fPIC", "-shared"]
 

@@ -318,7 +318,6 @@ MAX_MODULE_LINES = 300
 # Modules still over it (not yet cut): remove an entry when its module is split (the
 # test fails on an entry that is no longer over).
 OVERSIZED_LEFT = {
-    "solvers/cplan.py",
     "planning/planner.py",
 }
 

@@ -15,7 +15,7 @@ import casadi_interp as ci
 from casadi_interp import codegen
 from casadi_interp.codegen.cplan import plan_sources, reference_plan
 from casadi_interp.errors import CodegenError
-from casadi_interp.solvers.cplan import CPlanner
+from casadi_interp.solvers.cplan_ctypes import CPlanner
 
 STRICT = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O2"]
 PLAN_C = ["casadi_interp_plan.c", "casadi_interp_plan_fns.c"]

@@ -21,7 +21,7 @@ from casadi_interp.codegen.cplan import reference_plan
 from casadi_interp.compiled import cache as disk_cache
 from casadi_interp.nlp.spec import ProblemSpec
 from casadi_interp.solvers import native
-from casadi_interp.solvers.cplan import CPlanner
+from casadi_interp.solvers.cplan_ctypes import CPlanner
 
 from .test_solvers_cplan import PLAN_C, STRICT, random_target
 

@@ -35,18 +35,8 @@ from ..compiled.cache import cache_dir, cache_location, file_sha256, stats, veri
 from ..compiled.compiler import CFLAGS, compiler, compiler_version
 from ..errors import CodegenError
 from ..nlp.spec import ProblemSpec
-from .cplan import (
-    CODES,
-    INFO_FIELDS,
-    CInfo,
-    CTarget,
-    bind,
-    call_p,
-    call_p_trace,
-    classic,
-    describe_task,
-    planner_sources,
-)
+from .cplan import classic, describe_task, planner_sources
+from .cplan_ctypes import CODES, INFO_FIELDS, CInfo, CTarget, bind, call_p, call_p_trace
 
 log = logging.getLogger(__name__)
 
@@ -246,7 +236,7 @@ class CompiledPlanner:
         return w
 
     def plan(self, target, start, duration: float) -> tuple[int, np.ndarray, dict]:
-        """(return code (:data:`.cplan.CODES`), controls (k, m), info) for a full Target (a
+        """(return code (:data:`.cplan_ctypes.CODES`), controls (k, m), info) for a full Target (a
         planner of the classic task: ``ci_plan``; any task: :meth:`plan_p`)."""
         if not hasattr(self.lib, "ci_plan"):
             raise CodegenError("this C planner's task is not the full pose: it has ci_plan_p"
@@ -274,7 +264,7 @@ class CompiledPlanner:
 
     def plan_p_trace(self, p: np.ndarray, capacity: int = 1000):
         """:meth:`plan_p` with the iterate trace of both stages (``ci_plan_p_trace``):
-        (code, controls, info, rows; :func:`.cplan.call_p_trace`)."""
+        (code, controls, info, rows; :func:`.cplan_ctypes.call_p_trace`)."""
         return call_p_trace(self.lib, p, self.k, self.m, ctypes.addressof(self._work()),
                             capacity)  # fmt: skip
 
