@@ -317,9 +317,7 @@ def test_top_level_keeps_only_the_base_modules():
 MAX_MODULE_LINES = 300
 # Modules still over it (not yet cut): remove an entry when its module is split (the
 # test fails on an entry that is no longer over).
-OVERSIZED_LEFT = {
-    "planning/planner.py",
-}
+OVERSIZED_LEFT: set[str] = set()
 
 
 def module_lines() -> dict[str, int]:

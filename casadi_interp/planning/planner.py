@@ -15,58 +15,48 @@ With ``solver="auto"`` (the default):
 
 A named solver runs the same sequence with that back-end alone (stage 1 still on the SQP).
 The "paper" formulation is one attempt: the paper's problem as posed, from a perturbed guess.
+The loop that tries them is :class:`~.attempt_loop.AttemptLoop`, mixed into :class:`Planner`.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import logging
 import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
-
-import numpy as np
 
 from ..check.holding import cannot_hold_reason
 from ..check.paths import infeasible_reason
 from ..errors import InputError
 from ..nlp.spec import ProblemSpec
 from ..results.result import AttemptRecord, PlanResult
-from ..robot.ik import nearest_turn
 from ..robot.model import Robot
 from ..solvers import check_solver
 from ..task.path_rows import pinned
 from ..task.target import JointTarget, Target, Waypoint, unreachable_reason
 from . import duration as _duration_search
-from . import seed
 from .attempt import (
     AUTO,
     SQP,
     Attempt,
     Built,
-    C,
     Candidate,
     Case,
     Seed,
     build,
-    candidate,
-    compiled_candidate,
     record,
-    with_report,
 )
+from .attempt_loop import AttemptLoop
 from .inputs import make_case
 from .min_time import plan_min_time
 from .outcome import make_result
 from .progress import reporting
-from .seeding import Seeders
-
-log = logging.getLogger(__name__)
 
 EFFORTS = ("fast", "best")
 
 
 # ---- the planner --------------------------------------------------------------------------------
-class Planner(Seeders):
+class Planner(AttemptLoop):
     """A built problem and solver for one robot and structure; ``plan`` re-solves it for any
     target, start state and duration without rebuilding.
 
@@ -135,49 +125,6 @@ class Planner(Seeders):
             out += [Attempt("reach/paper-seeded/ipopt", s, Seed.PAPER, "ipopt"),
                     Attempt("reach/ik-seeded/ipopt", dense, Seed.IK, "ipopt")]  # fmt: skip
         return tuple(out)
-
-    def _run(self, attempt: Attempt, case: Case, guesses: list[np.ndarray]) -> Candidate:
-        """Solve ``attempt`` from each guess in turn; the first that passes the dense check
-        wins (with effort "best": the lowest objective that passes), else the best scoring."""
-        built = self._build(attempt.spec, attempt.solver)
-        p = case.params(built)
-        best: Candidate | None = None
-        iters, spent = 0, 0.0
-        starts: list[np.ndarray | None] = [*guesses] if guesses else [None]  # None: perturbed
-        for x0 in starts:
-            if x0 is None:
-                rep = self._perturbed(built, p)
-            else:
-                rep = built.backend.solve(x0, p)
-            iters, spent = iters + rep.iterations, spent + rep.solve_time
-            cand = candidate(self.robot, built, attempt, case, p, rep)
-            if best is None or cand.score > best.score:
-                best = cand
-            if cand.check.ok and self.effort == "fast":
-                break
-        if best is None:  # pragma: no cover - at least one guess is run
-            raise ValueError("no guess")
-        return dataclasses.replace(best, report=with_report(best.report, iterations=iters,
-                                                      solve_time=spent))  # fmt: skip
-
-    def _untwist(self, case: Case, best: Candidate) -> Candidate | None:
-        """Where the plan ends a joint a whole turn away from an equivalent angle within limits
-        that is ≥ 0.5 rad of travel nearer its start, re-plan to the nearer turn."""
-        s, robot = case.spec, self.robot
-        end = best.trajectory.state(case.T)
-        q_near = nearest_turn(robot, end[0], case.X0[0])
-        if np.all(np.abs(q_near - end[0]) < 0.5):
-            return None
-        goal = end.copy()
-        goal[0] = q_near
-        goal[2:] = 0.0
-        x0 = seed.steer_controls(s.order, s.intervals, case.X0, goal, case.T).ravel()
-        # the re-plan runs in Python: a C plan's (codegen=True) on the same SQP
-        solver = SQP if best.attempt.solver == C else best.attempt.solver
-        att = dataclasses.replace(best.attempt, name=best.attempt.name + "/nearest-turn",
-                                  spec=s, solver=solver)  # fmt: skip
-        cand = self._run(att, case, [x0])
-        return cand if cand.check.ok else None
 
     def plan(self, target: Target | JointTarget, duration: float | str = 2.0, *, q0=None,
              start=None, via: Sequence[Waypoint] = (), end: str = "free",
@@ -254,79 +201,6 @@ class Planner(Seeders):
     def shortest_duration(self, case: Case, **kw) -> tuple[float, Candidate] | None:
         """See :func:`casadi_interp.planning.duration.shortest_duration`."""
         return _duration_search.shortest_duration(self, case, **kw)
-
-    def _attempt_all(self, case: Case, attempts: tuple[Attempt, ...] | None = None):
-        """Try ``attempts`` (default: all) in order: (best candidate, records, build time)."""
-        records: list[AttemptRecord] = []
-        best: Candidate | None = None
-        build_time = 0.0
-        seeders: dict[Seed, Callable] = {Seed.PAPER: self._paper_seed,
-                                          Seed.PREVIOUS: self._previous_seed,
-                                          Seed.IK: self._ik_seed,
-                                          Seed.PERTURBED: lambda c, b: ([], 0.0, None, "")}
-        skip_ipopt = False
-        for attempt in attempts or self.attempts(case.spec):
-            if skip_ipopt and attempt.solver != SQP:
-                continue
-            log.info("attempt %s: starting", attempt.name)  # the CLI shows progress from it
-            t0 = time.perf_counter()
-            guesses, bt, pre, why = seeders[attempt.seed](case, best)
-            build_time += bt
-            if pre is not None:
-                records.append(pre)
-            if why is None:
-                continue  # nothing to do, nothing to report
-            if why:
-                records.append(AttemptRecord(attempt.name, why, False, solver=attempt.solver))
-                continue
-            build_time += self._build(attempt.spec, attempt.solver).build_time
-            cand = self._run(attempt, case, guesses)
-            records.append(record(cand, time.perf_counter() - t0))
-            log.debug("attempt %s", records[-1])
-            if best is None or cand.score > best.score:
-                best = cand
-            if cand.check.ok and self.effort == "fast":
-                break
-            if self._locally_infeasible(cand):
-                if cand.attempt.seed is Seed.IK:  # from the IK branches too: stop here
-                    records.append(AttemptRecord(
-                        "fallbacks skipped", "the SQP found no feasible linearisation near its"
-                        " iterates from stage 1 nor from the IK branches (local"
-                        " infeasibility, not a proof): Ipopt is skipped for speed, effort=\"best\""
-                        " runs it; a longer duration or another start may help",
-                        False))  # fmt: skip
-                    break
-                skip_ipopt = True  # Ipopt ends the same way there, 10× slower: IK seeds next
-        return best, records, build_time
-
-    def _attempt_all_c(self, case: Case):
-        """:meth:`_attempt_all`, after the compiled C planner with ``codegen=True`` (solver
-        "auto" or "sqp", the classic full-pose reach task): its plan, if it passes the dense
-        check, is the answer; otherwise the Python attempts run after it."""
-        if not (self.codegen and self.solver in (AUTO, SQP)):
-            return self._attempt_all(case)
-        t0 = time.perf_counter()
-        cand = compiled_candidate(self.robot, self._build(case.spec, SQP), case)
-        if cand is None:
-            return self._attempt_all(case)
-        rec = record(cand, time.perf_counter() - t0)
-        if cand.check.ok and self.effort == "fast":
-            return cand, [rec], 0.0
-        best, records, build_time = self._attempt_all(case)
-        if best is None or cand.score > best.score:
-            best = cand
-        return best, [rec, *records], build_time
-
-    def _locally_infeasible(self, cand: Candidate) -> bool:
-        """With solver "auto" and effort "fast": the dense SQP ended in elastic mode without a
-        feasible point, on a paper- or IK-seeded attempt. On Table IV at T = 1 s the fallbacks
-        then end the same way after 13 s, so they are skipped and the duration search answers
-        instead (0.5 s). ``effort="best"`` always runs every attempt."""
-        rep = cand.report
-        return (self.solver == AUTO and self.effort == "fast" and not rep.solved
-                and cand.attempt.seed in (Seed.PAPER, Seed.IK) and cand.attempt.solver == SQP
-                and rep.extras.get("elastic_steps", 0) >= 3
-                and not cand.check.ok)  # fmt: skip
 
 def plan(robot: Robot, target: Target | JointTarget, duration: float | str = 2.0, *,
          q0=None, start=None, order: int = ProblemSpec.order, intervals: int | None = None,

@@ -1,0 +1,106 @@
+"""The attempt loop (casadi_interp/planning/attempt_loop.py) on scripted attempts: effort "fast"
+stops at the first plan that passes, effort "best" runs every attempt, a seeder's refusal is a
+record and an empty seed is silent, and where the dense SQP proved locally infeasible Ipopt is
+skipped (after the IK-seeded SQP too: the fallbacks are skipped with a record)."""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from casadi_interp.nlp.spec import ProblemSpec
+from casadi_interp.planning.attempt import AUTO, SQP, Attempt, Candidate, Seed
+from casadi_interp.planning.attempt_loop import AttemptLoop
+from casadi_interp.solvers.base import SolveReport
+
+SPEC = ProblemSpec()
+ATTEMPTS = (Attempt("reach/paper-seeded", SPEC, Seed.PAPER, SQP),
+            Attempt("reach/dense", SPEC, Seed.PREVIOUS, SQP),
+            Attempt("reach/ik-seeded", SPEC, Seed.IK, SQP),
+            Attempt("reach/paper-seeded/ipopt", SPEC, Seed.PAPER, "ipopt"),
+            Attempt("reach/ik-seeded/ipopt", SPEC, Seed.IK, "ipopt"))  # fmt: skip
+PASS = (True, True, 0)  # (dense check ok, solver converged, elastic steps)
+FAIL = (False, True, 0)
+STUCK = (False, False, 3)  # elastic mode without a feasible point: locally infeasible
+CASE = SimpleNamespace(spec=SPEC)
+
+
+class Scripted(AttemptLoop):
+    """The loop over :data:`ATTEMPTS` with scripted outcomes and seeds, no solver."""
+
+    robot = None
+    spec = SPEC
+
+    def __init__(self, outcomes, seeds=None, solver=AUTO, effort="fast"):
+        self.solver, self.effort, self.codegen = solver, effort, False
+        self.outcomes, self.seeds, self.ran = outcomes, seeds or {}, []
+
+    def attempts(self, spec=None):
+        return ATTEMPTS
+
+    def _build(self, spec, solver, history=None):
+        return SimpleNamespace(build_time=0.0)
+
+    def _seed(self, case, best):
+        return [np.zeros(1)], 0.0, None, ""
+
+    _paper_seed = _previous_seed = _ik_seed = _seed
+
+    def _run(self, attempt, case, guesses):
+        self.ran.append(attempt.name)
+        ok, solved, elastic = self.outcomes.get(attempt.name, FAIL)
+        rep = SolveReport(x=np.zeros(1), status="done", solved=solved, iterations=1,
+                          solve_time=0.0, extras={"elastic_steps": elastic})  # fmt: skip
+        check = SimpleNamespace(ok=ok, target_reached=ok, violations=())
+        return Candidate(attempt, rep, None, check, 0.0, float(len(self.ran)))  # type: ignore[arg-type]
+
+
+def _names(records):
+    return [r.name for r in records]
+
+
+def test_fast_stops_at_the_first_plan_that_passes():
+    loop = Scripted({"reach/dense": PASS})
+    best, records, _ = loop._attempt_all(CASE)
+    assert loop.ran == ["reach/paper-seeded", "reach/dense"]
+    assert best.attempt.name == "reach/dense" and _names(records) == loop.ran
+
+
+def test_best_runs_every_attempt_even_after_local_infeasibility():
+    loop = Scripted({"reach/paper-seeded": STUCK, "reach/dense": PASS}, effort="best")
+    best, _, _ = loop._attempt_all(CASE)
+    assert loop.ran == [a.name for a in ATTEMPTS]
+    assert best.attempt.name == "reach/dense"
+
+
+@pytest.mark.parametrize("ik, ran", [
+    (FAIL, ["reach/paper-seeded", "reach/dense", "reach/ik-seeded"]),
+    (STUCK, ["reach/paper-seeded", "reach/dense", "reach/ik-seeded"]),
+])  # fmt: skip
+def test_local_infeasibility_skips_ipopt(ik, ran):
+    loop = Scripted({"reach/paper-seeded": STUCK, "reach/ik-seeded": ik})
+    best, records, _ = loop._attempt_all(CASE)
+    assert loop.ran == ran
+    assert ("fallbacks skipped" in _names(records)) == (ik == STUCK)
+    assert best is not None and not best.check.ok
+
+
+def test_a_refusing_seeder_is_recorded_and_an_empty_one_is_silent():
+    loop = Scripted({})
+    loop._previous_seed = lambda case, best: ([], 0.0, None, None)  # nothing to refine
+    loop._ik_seed = lambda case, best: ([], 0.0, None, "no IK branch")
+    _, records, _ = loop._attempt_all(CASE, ATTEMPTS[:3])
+    assert loop.ran == ["reach/paper-seeded"]
+    assert _names(records) == ["reach/paper-seeded", "reach/ik-seeded"]
+    assert records[-1].status == "no IK branch" and not records[-1].success
+
+
+def test_locally_infeasible_only_for_auto_fast_sqp_from_paper_or_ik():
+    loop = Scripted({"reach/paper-seeded": STUCK, "reach/dense": STUCK})
+    cands = {a.name: loop._run(a, CASE, []) for a in ATTEMPTS[:2]}
+    assert loop._locally_infeasible(cands["reach/paper-seeded"])
+    assert not loop._locally_infeasible(cands["reach/dense"])  # a refinement proves nothing
+    assert not Scripted({}, effort="best")._locally_infeasible(cands["reach/paper-seeded"])
+    assert not Scripted({}, solver=SQP)._locally_infeasible(cands["reach/paper-seeded"])
