@@ -1,19 +1,19 @@
-"""The generated C planner's sources (``casadi_interp_plan.{h,c}``) and its ctypes binding.
+"""The generated C planner's sources (``casadi_interp_plan.{h,c}``).
 
 The SQP's nonlinear functions are CasADi-generated from the dense SQP back-ends' own MX graphs
-(``SqpBackend.fn_mx`` / ``fn_val_mx`` with their real inputs Q, Q̇, Q̈, QG, Q̇G, GP, and
+(``SqpFunction.fn_mx`` / ``fn_val_mx`` with their real inputs Q, Q̇, Q̈, QG, Q̇G, GP, and
 ``goal_hess``; ``casadi_interp_plan_fns.{h,c}``: RNEA per point run in a loop, not unrolled), so
 every task the SQP plans — goals at T and at via times, distance rows, path rows — is stated
 once; the sizes, the goal rows' bounds, the distance bound, the smooth end's orders and every
 SQP option are read from the back-ends; the rest — point and goal-time maps, linear rows, the
 jerk quadratic, the chain rule of the rows to U, the SQP loop, the QP, stage 1, nearest turn,
 steer_controls and the dense check — is the C in ``templates/``. Exported files:
-:mod:`casadi_interp.codegen`; run in this process: :mod:`.native`.
+:mod:`casadi_interp.codegen`; run in this process: :mod:`.native`; the ctypes binding of the
+compiled library: :mod:`.cplan_ctypes`.
 """
 
 from __future__ import annotations
 
-import ctypes
 import inspect
 import os
 import tempfile
@@ -69,15 +69,15 @@ def backends(robot, spec: ProblemSpec) -> tuple[SqpBackend, SqpBackend]:
 
 def plan_functions(robot, spec: ProblemSpec, bes=None) -> list[ca.Function]:
     """The C planner's CasADi functions: the SQP back-ends' own stage-1 and reach functions
-    (``SqpBackend.fn_mx`` / ``fn_val_mx``: (Q, Q̇, Q̈ at the points, goal states QG, Q̇G, the
+    (``SqpFunction.fn_mx`` / ``fn_val_mx``: (Q, Q̇, Q̈ at the points, goal states QG, Q̇G, the
     goal/obstacle/path numbers GP)), the reach goal rows' curvature (``goal_hess``), RNEA and
     FK+twist for the dense check."""
     bes = bes or backends(robot, spec)
     fns = []
     for tag, be in zip(("s1", "s2"), bes):
-        fns += [_renamed(be.fn_mx, f"ci_plan_{tag}_nl"),
-                _renamed(be.fn_val_mx, f"ci_plan_{tag}_val")]  # fmt: skip
-    fns.append(_renamed(bes[1].goal_hess, "ci_plan_s2_gh"))
+        fns += [_renamed(be.function.fn_mx, f"ci_plan_{tag}_nl"),
+                _renamed(be.function.fn_val_mx, f"ci_plan_{tag}_val")]  # fmt: skip
+    fns.append(_renamed(bes[1].function.goal_hess, "ci_plan_s2_gh"))
     m = robot.dof
     q, qd, qdd = (ca.SX.sym(n, m) for n in ("q", "qd", "qdd"))
     fns.append(ca.Function("ci_plan_rnea", [q, qd, qdd],
@@ -85,7 +85,7 @@ def plan_functions(robot, spec: ProblemSpec, bes=None) -> list[ca.Function]:
     T, tw = robot.symbolic["fk_twist"](q, qd)
     fns.append(ca.Function("ci_plan_fkt", [q, qd], [T, tw]))
     be = bes[1]
-    if be.n_dist:  # the same distance rows at one state, for the dense check
+    if be.function.n_dist:  # the same distance rows at one state, for the dense check
         op = ca.SX.sym("op", be.problem.n_obstacle)
         dist, _ = be.collision.rows(robot, q, op)
         fns.append(ca.Function("ci_plan_dist", [q] + ([op] if op.numel() else []), [dist]))
@@ -186,25 +186,27 @@ def _ints(name: str, values) -> str:
 
 def _task_data(robot, spec: ProblemSpec, bes) -> list[str]:
     """The task's sizes and bounds, read from the back-ends: the goal rows' bounds
-    (``end_lo``/``end_hi``), the distance rows' (``rules.distance_bound``), the smooth end's
-    orders (``rules.smooth_end_orders``), stage 1's Euler-angle rows (``Problem.angle_rows``)
-    and, for the classic task, the fixed part of a full target's goal numbers."""
+    (``SqpFunction.end_lo``/``end_hi``), the distance rows' (``rules.distance_bound``), the
+    smooth end's orders (``rules.smooth_end_orders``), stage 1's Euler-angle rows
+    (``Problem.angle_rows``) and, for the classic task, the fixed part of a full target's goal
+    numbers."""
     b1, b2 = bes
+    f1, f2 = b1.function, b2.function
     coll = b2.collision
-    angles = np.zeros(b1.ne, int)
+    angles = np.zeros(f1.ne, int)
     angles[b1.problem.angle_rows] = 1
     orders = list(rules.smooth_end_orders(spec)) if b2.end == "smooth" else []
     gp = goal_params(Target(np.zeros(3), np.eye(3), np.zeros(3), np.zeros(3)), robot.dof)
     cl = classic(spec)
     return [f"#define G {len(b2.goals)}", f"#define NGP2 {b2.problem.n_goal}",
-            f"#define NE1 {b1.ne}", f"#define NE2 {b2.ne}", f"#define ND {b2.n_dist}",
-            f"#define NPR {b2.n_path}", f"#define NSE {len(orders)}",
+            f"#define NE1 {f1.ne}", f"#define NE2 {f2.ne}", f"#define ND {f2.n_dist}",
+            f"#define NPR {f2.n_path}", f"#define NSE {len(orders)}",
             f"#define CLASSIC {int(cl)}", f"#define NOBS {b2.problem.n_obstacle}",
             f"#define GP_OBS {b2.problem.n_goal_only}",
             f"#define CLEARANCE {_c(coll.clearance) if coll else '0.0'}",
             f"#define DIST_LO {_c(rules.distance_bound(coll.clearance)) if coll else '0.0'}",
             _ints("SMOOTH_ORDERS", orders), _ints("S1_ANGLE", angles),
-            _arr("END_LO", b2.end_lo, "[NE2]"), _arr("END_HI", b2.end_hi, "[NE2]"),
+            _arr("END_LO", f2.end_lo, "[NE2]"), _arr("END_HI", f2.end_hi, "[NE2]"),
             *([_arr("CLASSIC_GP", gp, "[NGP2]")] if cl else [])]  # fmt: skip
 
 def planner_sources(robot, spec: ProblemSpec) -> dict[str, str]:
@@ -236,133 +238,3 @@ def _quiet(text: str) -> str:
     """CasADi's C with its unused parameters marked, for -Wall -Wextra -Werror."""
     mark = " (void)arg; (void)res; (void)iw; (void)w; (void)mem;"
     return text.replace(_SIG, _SIG + mark).replace("(int mem) {", "(int mem) { (void)mem;")
-
-class CTarget(ctypes.Structure):
-    _fields_ = [("position", ctypes.c_double * 3), ("rotation", ctypes.c_double * 9),
-                ("linear_velocity", ctypes.c_double * 3),
-                ("angular_velocity", ctypes.c_double * 3)]  # fmt: skip
-
-INFO_FIELDS = (("iterations", "i"), ("stage1_iterations", "i"), ("stage1_trials", "i"),
-               ("elastic_steps", "i"), ("stage1_loss", "d"), ("objective", "d"),
-               ("position_error", "d"), ("rotation_error", "d"), ("twist_error", "d"),
-               ("max_ratio_position", "d"), ("max_ratio_velocity", "d"),
-               ("max_ratio_torque", "d"), ("dense_samples", "i"), ("violated_joint", "i"),
-               ("violated_quantity", "i"), ("violated_time", "d"),
-               ("goal_violation", "d"))  # fmt: skip
-
-class CInfo(ctypes.Structure):
-    _fields_ = [(n, ctypes.c_int if t == "i" else ctypes.c_double) for n, t in INFO_FIELDS]
-
-CODES = {0: "ok", 1: "bad input", 2: "iteration limit", 3: "infeasible QP",
-         4: "line search failed", 5: "stage 1 stalled", 6: "target missed",
-         7: "limits broken between samples"}  # fmt: skip
-
-TRACE_FIELDS = ("stage", "trial", "iteration", "kept", "active", "elastic", "objective",
-                "violation", "step", "alpha", "mu")  # fmt: skip
-
-
-def trace_row_type(nx: int) -> type[ctypes.Structure]:
-    """``ci_plan_trace_row`` for nx = k·m controls."""
-    fields: list[tuple[str, type]] = [(n, ctypes.c_int if i < 6 else ctypes.c_double)
-              for i, n in enumerate(TRACE_FIELDS)]  # fmt: skip
-    fields.append(("x", ctypes.c_double * nx))
-    return type("CTraceRow", (ctypes.Structure,), {"_fields_": fields})
-
-
-class CTrace(ctypes.Structure):
-    _fields_ = [("rows", ctypes.c_void_p), ("capacity", ctypes.c_int),
-                ("count", ctypes.c_int), ("needed", ctypes.c_int)]  # fmt: skip
-
-
-def bind(lib: ctypes.CDLL) -> None:
-    """ctypes signatures of the library's entry points (``ci_plan`` only in a classic build)."""
-    f = lib.ci_plan_p
-    f.restype = ctypes.c_int
-    f.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.POINTER(CInfo), ctypes.c_void_p]
-    f = lib.ci_plan_p_trace
-    f.restype = ctypes.c_int
-    f.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.POINTER(CInfo), ctypes.c_void_p,
-                  ctypes.POINTER(CTrace)]  # fmt: skip
-    f = lib.ci_plan_p_ex
-    f.restype = ctypes.c_int
-    f.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.POINTER(CInfo), ctypes.c_void_p,
-                  ctypes.c_void_p, ctypes.c_int]  # fmt: skip
-    if hasattr(lib, "ci_plan"):
-        lib.ci_plan.restype = ctypes.c_int
-        lib.ci_plan.argtypes = [ctypes.POINTER(CTarget), ctypes.c_void_p, ctypes.c_double,
-                                ctypes.c_void_p, ctypes.POINTER(CInfo), ctypes.c_void_p]
-    lib.ci_plan_work_size.restype = ctypes.c_size_t
-
-
-#: ci_plan_p_ex's flag (casadi_interp_plan.h): no dense check in C, the caller runs its own
-NO_DENSE_CHECK = 1
-
-
-def call_p(lib, p, k: int, m: int, work, dense_check: bool = True
-           ) -> tuple[int, np.ndarray, dict]:  # fmt: skip
-    """``ci_plan_p`` on the parameter vector p: (code, controls (k, m), info); without
-    ``dense_check`` ``ci_plan_p_ex`` with :data:`NO_DENSE_CHECK`."""
-    P = np.ascontiguousarray(p, float)
-    U = np.zeros((k, m))
-    info = CInfo()
-    code = lib.ci_plan_p_ex(P.ctypes.data, U.ctypes.data, ctypes.byref(info), work, None,
-                            0 if dense_check else NO_DENSE_CHECK)  # fmt: skip
-    return code, U, {n: getattr(info, n) for n, _ in INFO_FIELDS}
-
-
-def call_p_trace(lib, p, k: int, m: int, work, capacity: int = 1000):
-    """``ci_plan_p_trace``: (code, controls (k, m), info, trace rows) with each row a dict of
-    :data:`TRACE_FIELDS` and its iterate ``x`` (k·m,); at most ``capacity`` rows
-    (:class:`~casadi_interp.errors.CodegenError` if the plan had more)."""
-    P = np.ascontiguousarray(p, float)
-    U = np.zeros((k, m))
-    info = CInfo()
-    rows = (trace_row_type(k * m) * capacity)()
-    tr = CTrace(ctypes.addressof(rows), capacity, 0, 0)
-    code = lib.ci_plan_p_trace(P.ctypes.data, U.ctypes.data, ctypes.byref(info), work,
-                               ctypes.byref(tr))  # fmt: skip
-    if tr.needed > tr.count:
-        raise CodegenError(f"ci_plan_p_trace: {tr.needed} iterations, capacity {capacity}")
-    out = [{n: getattr(r, n) for n in TRACE_FIELDS} | {"x": np.array(r.x)}
-           for r in rows[: tr.count]]  # fmt: skip
-    return code, U, {n: getattr(info, n) for n, _ in INFO_FIELDS}, out
-
-
-class CPlanner:
-    """The compiled C planner (a shared library of ``casadi_interp_plan*.c``) through ctypes;
-    ctypes releases the GIL during ``ci_plan``, so threads with their own instances plan in
-    parallel."""
-
-    def __init__(self, library, dof: int, order: int, intervals: int):
-        self.lib = ctypes.CDLL(str(library))
-        bind(self.lib)
-        self.m, self.n, self.k = dof, order, intervals
-        self.work = (ctypes.c_double * (self.lib.ci_plan_work_size() // 8 + 1))()
-
-    @staticmethod
-    def c_target(target) -> CTarget:
-        t = CTarget()
-        t.position[:] = list(map(float, target.position))
-        t.rotation[:] = list(map(float, np.asarray(target.orientation).ravel()))
-        t.linear_velocity[:] = list(map(float, target.linear_velocity))
-        t.angular_velocity[:] = list(map(float, target.angular_velocity))
-        return t
-
-    def plan(self, target, start, duration: float, controls=None):
-        """(return code, controls (k, m), info dict); ``target`` a Target or a CTarget (the
-        classic task's ``ci_plan``; any task: :meth:`plan_p`)."""
-        if not hasattr(self.lib, "ci_plan"):
-            raise CodegenError("this C planner's task is not the full pose: it has ci_plan_p"
-                               " only; call plan_p(Problem.parameters(...))")  # fmt: skip
-        ct = target if isinstance(target, CTarget) else self.c_target(target)
-        X0 = np.ascontiguousarray(start, float)
-        U = np.zeros((self.k, self.m)) if controls is None else controls
-        info = CInfo()
-        code = self.lib.ci_plan(ctypes.byref(ct), X0.ctypes.data, float(duration),
-                                U.ctypes.data, ctypes.byref(info),
-                                ctypes.addressof(self.work))  # fmt: skip
-        return code, U, {n: getattr(info, n) for n, _ in INFO_FIELDS}
-
-    def plan_p(self, p):
-        """(return code, controls (k, m), info dict) of ``ci_plan_p`` for the NLP's p."""
-        return call_p(self.lib, p, self.k, self.m, ctypes.addressof(self.work))
