@@ -25,7 +25,6 @@ from random_targets import witnessed_targets  # noqa: E402
 
 import casadi_interp as ci  # noqa: E402
 from casadi_interp.check import verify  # noqa: E402
-from casadi_interp.planning import planner as planner_mod  # noqa: E402
 from casadi_interp.solvers import sqp, sqp_core, sqp_function  # noqa: E402
 
 TIMERS: dict[str, list[float]] = {}
@@ -48,9 +47,8 @@ def _instrument():
     sqp_function.SqpFunction.evaluate = _timed("nonlinear function",
                                                sqp_function.SqpFunction.evaluate)
     sqp.SqpBackend.solve = _timed("SQP solve (all)", sqp.SqpBackend.solve)
-    verify.check = _timed("dense check", verify.check)
-    planner_mod.verify.check = verify.check
-    ci.Planner.stage1 = _timed("stage 1", ci.Planner.stage1)
+    verify.check = _timed("dense check", verify.check)  # planning.attempt calls verify.check
+    ci.Planner._stage1 = _timed("stage 1", ci.Planner._stage1)  # what plan() calls
 
 
 def _plan_times(robot, target, solver, runs):
@@ -77,7 +75,7 @@ def main():
         med[solver] = statistics.median(ts)
         print(f"Table IV, {solver:6s}: median {med[solver] * 1e3:7.2f} ms over {a.runs} runs,"
               f" min {min(ts) * 1e3:.2f} ms, status {res.status}, iterations {res.iterations},"
-              f" attempt {res.extras['attempt']}")  # fmt: skip
+              f" attempt {res.attempts[-1].name}")  # fmt: skip
     print(f"ratio ipopt / sqp: {med['ipopt'] / med['sqp']:.1f}x")
 
     _instrument()
@@ -123,7 +121,6 @@ def main():
             ok += loss < 1e-12
         print(f"    {s1:7s}: {ok}/{len(targets)}, median {np.median(ts) * 1e3:.2f} ms,"
               f" p95 {np.percentile(ts, 95) * 1e3:.2f} ms")  # fmt: skip
-    planner_mod.STAGE1_SOLVER = "sqp"
 
 
 if __name__ == "__main__":
