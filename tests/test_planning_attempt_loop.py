@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from casadi_interp.nlp.spec import ProblemSpec
+from casadi_interp.planning import attempt_loop
 from casadi_interp.planning.attempt import AUTO, SQP, Attempt, Candidate, Seed
 from casadi_interp.planning.attempt_loop import AttemptLoop
 from casadi_interp.solvers.base import SolveReport
@@ -40,7 +41,7 @@ class Scripted(AttemptLoop):
     def attempts(self, spec=None):
         return ATTEMPTS
 
-    def _build(self, spec, solver, history=None):
+    def _build(self, spec, solver, history=None, budget=None):
         return SimpleNamespace(build_time=0.0)
 
     def _seed(self, case, best):
@@ -104,3 +105,44 @@ def test_locally_infeasible_only_for_auto_fast_sqp_from_paper_or_ik():
     assert not loop._locally_infeasible(cands["reach/dense"])  # a refinement proves nothing
     assert not Scripted({}, effort="best")._locally_infeasible(cands["reach/paper-seeded"])
     assert not Scripted({}, solver=SQP)._locally_infeasible(cands["reach/paper-seeded"])
+
+
+class Timed(AttemptLoop):
+    """The real :meth:`AttemptLoop._run` over a fake back-end whose every solve takes 2 s and
+    fails the dense check."""
+
+    robot = None
+    effort = "fast"
+
+    def __init__(self):
+        self.solves, self.budgets = 0, []
+
+    def _build(self, spec, solver, history=None, budget=None):
+        self.budgets.append(budget)
+        loop = self
+
+        class Backend:
+            def solve(self, x0, p):
+                loop.solves += 1
+                return SolveReport(x=np.zeros(1), status="Maximum_CpuTime_Exceeded",
+                                   solved=False, iterations=5, solve_time=2.0)  # fmt: skip
+
+        return SimpleNamespace(backend=Backend(), build_time=0.0)
+
+
+def _fake_candidate(robot, built, attempt, case, p, rep):
+    check = SimpleNamespace(ok=False, target_reached=False, violations=())
+    return Candidate(attempt, rep, None, check, 1.0, 1.0)  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("budget, solves", [(3.0, 2), (None, 4)])
+def test_a_budgeted_attempt_stops_trying_guesses_once_it_is_spent(monkeypatch, budget, solves):
+    """auto's Ipopt fallbacks (Attempt.budget): the budget reaches the build (Ipopt's CPU cap)
+    and no guess starts after the attempt has spent it; without one every guess runs."""
+    monkeypatch.setattr(attempt_loop, "candidate", _fake_candidate)
+    case = SimpleNamespace(spec=SPEC, params=lambda built: np.zeros(1))
+    loop = Timed()
+    att = Attempt("reach/ik-seeded/ipopt", SPEC, Seed.IK, "ipopt", budget)
+    cand = loop._run(att, case, [np.zeros(1)] * 4)
+    assert loop.solves == solves and loop.budgets == [budget]
+    assert cand.report.solve_time == 2.0 * solves and cand.report.iterations == 5 * solves

@@ -14,6 +14,7 @@ from casadi_interp.check import verify as _verify
 from casadi_interp.nlp.problem import Problem
 from casadi_interp.nlp.spec import ProblemSpec
 from casadi_interp.planning import seed
+from casadi_interp.planning.planner import FALLBACK_BUDGET
 from casadi_interp.solvers.nlpsol import NlpsolBackend
 
 from .oracles import UR5, PinIRB120, numpy_fk, witnessed_targets
@@ -373,3 +374,14 @@ def test_a_start_at_a_joint_limit_plans():
     fast = ci.plan(robot, target, "min", max_duration=3.0)
     # the lift's 0.3 m at 0.5 m/s takes 0.6 s at least; the elbow's 1 rad at 2 rad/s 0.5 s
     assert 0.6 < fast.problem["duration"] < 0.8
+
+
+def test_autos_ipopt_fallbacks_have_a_budget_and_named_engines_none(irb120):
+    """With effort "fast" auto's Ipopt fallbacks carry FALLBACK_BUDGET (Ipopt's CPU cap per
+    solve, no further guess after it): a failing fallback no longer spends 20 s a guess.
+    effort="best" and a named engine keep the engine's own cap."""
+    fast = ci.Planner(irb120).attempts()
+    assert {a.budget for a in fast if a.solver == "ipopt"} == {FALLBACK_BUDGET}
+    assert {a.budget for a in fast if a.solver != "ipopt"} == {None}
+    assert {a.budget for a in ci.Planner(irb120, effort="best").attempts()} == {None}
+    assert {a.budget for a in ci.Planner(irb120, solver="ipopt").attempts()} == {None}

@@ -39,6 +39,7 @@ class BuildKey:
     verbose: bool
     compiled: bool
     history: bool
+    max_cpu_time: float | None = None  # Ipopt's cap per solve [s] (None: the engine's own)
 
 
 @dataclass(frozen=True)
@@ -57,11 +58,14 @@ _LOCK = threading.Lock()
 
 
 def build(robot: Robot, spec: ProblemSpec, solver: str, *, verbose: bool = False,
-          compiled: bool = False, history: bool = True) -> Built:  # fmt: skip
+          compiled: bool = False, history: bool = True,
+          max_cpu_time: float | None = None) -> Built:  # fmt: skip
     """The built problem and back-end for this structure, built once per process and thread
-    (least recently used evicted beyond ``_BUILT_MAX``)."""
-    key = (BuildKey(robot.fingerprint, spec, solver, verbose, compiled, history),
+    (least recently used evicted beyond ``_BUILT_MAX``); ``max_cpu_time``: Ipopt's cap per
+    solve (nlpsol engines only)."""
+    key = (BuildKey(robot.fingerprint, spec, solver, verbose, compiled, history, max_cpu_time),
            threading.get_ident())  # fmt: skip
+    extra = {} if max_cpu_time is None else {"max_cpu_time": max_cpu_time}
     with _LOCK:
         hit = _BUILT.get(key)
         if hit is not None:
@@ -72,13 +76,13 @@ def build(robot: Robot, spec: ProblemSpec, solver: str, *, verbose: bool = False
         problem = Problem(robot, spec)
         try:
             backend = make_backend(problem, solver, compiled=compiled, verbose=verbose,
-                                   history=history)  # fmt: skip
+                                   history=history, **extra)  # fmt: skip
         except CodegenError as e:  # no working C compiler: said once, then in memory
             if not (compiled and native.compiler_failed(e)):
                 raise
             native.unavailable(e)
             backend = make_backend(problem, solver, compiled=False, verbose=verbose,
-                                   history=history)  # fmt: skip
+                                   history=history, **extra)  # fmt: skip
     built = Built(problem, backend, time.perf_counter() - t0)
     with _LOCK:
         _BUILT[key] = built
@@ -108,6 +112,9 @@ class Attempt:
     spec: ProblemSpec
     seed: Seed
     solver: str
+    #: auto's Ipopt fallbacks: Ipopt's cap per solve [s], and no further guess once the
+    #: attempt has spent it (None: the engine's own cap, every guess)
+    budget: float | None = None
 
 
 @dataclass(frozen=True)

@@ -49,7 +49,7 @@ class AttemptLoop(Seeders):
     def _run(self, attempt: Attempt, case: Case, guesses: list[np.ndarray]) -> Candidate:
         """Solve ``attempt`` from each guess in turn; the first that passes the dense check
         wins (with effort "best": the lowest objective that passes), else the best scoring."""
-        built = self._build(attempt.spec, attempt.solver)
+        built = self._build(attempt.spec, attempt.solver, budget=attempt.budget)
         p = case.params(built)
         best: Candidate | None = None
         iters, spent = 0, 0.0
@@ -65,6 +65,8 @@ class AttemptLoop(Seeders):
                 best = cand
             if cand.check.ok and self.effort == "fast":
                 break
+            if attempt.budget is not None and spent >= attempt.budget:
+                break  # auto's fallback: its budget spent, the other guesses not tried
         if best is None:  # pragma: no cover - at least one guess is run
             raise ValueError("no guess")
         return dataclasses.replace(best, report=with_report(best.report, iterations=iters,
@@ -113,7 +115,8 @@ class AttemptLoop(Seeders):
             if why:
                 records.append(AttemptRecord(attempt.name, why, False, solver=attempt.solver))
                 continue
-            build_time += self._build(attempt.spec, attempt.solver).build_time
+            build_time += self._build(attempt.spec, attempt.solver,
+                                      budget=attempt.budget).build_time  # fmt: skip
             cand = self._run(attempt, case, guesses)
             records.append(record(cand, time.perf_counter() - t0))
             log.debug("attempt %s", records[-1])

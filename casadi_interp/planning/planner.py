@@ -53,6 +53,8 @@ from .outcome import make_result
 from .progress import reporting
 
 EFFORTS = ("fast", "best")
+#: auto's Ipopt fallbacks with effort "fast": Ipopt's CPU cap per solve and per attempt [s]
+FALLBACK_BUDGET = 3.0
 
 
 # ---- the planner --------------------------------------------------------------------------------
@@ -97,10 +99,11 @@ class Planner(AttemptLoop):
         and at least 24 for ``duration="min"``, decided per plan)."""
         return self.spec.intervals if self._intervals_given else None
 
-    def _build(self, spec: ProblemSpec, solver: str, history: bool | None = None) -> Built:
+    def _build(self, spec: ProblemSpec, solver: str, history: bool | None = None,
+               budget: float | None = None) -> Built:  # fmt: skip
         h = self.history if history is None else history
         return build(self.robot, spec, solver, verbose=self.verbose, compiled=self.codegen,
-                     history=h or solver == "sqp")  # fmt: skip
+                     history=h or solver == "sqp", max_cpu_time=budget)  # fmt: skip
 
     def attempts(self, spec: ProblemSpec | None = None) -> tuple[Attempt, ...]:
         """The attempts ``plan`` tries, in order (see the module docstring), for ``spec``
@@ -122,8 +125,12 @@ class Planner(AttemptLoop):
         if fallback:  # Ipopt last: where the SQP failed from stage 1, the IK-seeded SQP
             # usually plans in an iteration or two, and Ipopt's failed fallback cost ~1 s first
             # (bench_targets.py: the slowest witnessed UR5 target 1084 -> 175 ms)
-            out += [Attempt("reach/paper-seeded/ipopt", s, Seed.PAPER, "ipopt"),
-                    Attempt("reach/ik-seeded/ipopt", dense, Seed.IK, "ipopt")]  # fmt: skip
+            # each with a budget: where the SQP failed from every seed, Ipopt that ends
+            # "infeasible" spent up to 20 s a guess (a UR5 tight moving start at 0.7 T: 18 s
+            # over three IK branches), where the fallbacks that plan took ~1 s
+            b = FALLBACK_BUDGET if self.effort == "fast" else None
+            out += [Attempt("reach/paper-seeded/ipopt", s, Seed.PAPER, "ipopt", b),
+                    Attempt("reach/ik-seeded/ipopt", dense, Seed.IK, "ipopt", b)]  # fmt: skip
         return tuple(out)
 
     def plan(self, target: Target | JointTarget, duration: float | str = 2.0, *, q0=None,

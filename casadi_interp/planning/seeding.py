@@ -25,7 +25,8 @@ class Seeders:
     robot: Any
     spec: ProblemSpec
 
-    def _build(self, spec: ProblemSpec, solver: str, history: bool | None = None) -> Built:
+    def _build(self, spec: ProblemSpec, solver: str, history: bool | None = None,
+               budget: float | None = None) -> Built:  # fmt: skip
         raise NotImplementedError  # provided by Planner
 
     def _paper_seed(self, case: Case, best: Candidate | None):
