@@ -95,10 +95,10 @@ class TimeRows:
         for c in range(n):
             Xc = np.zeros_like(X0)
             Xc[c] = X0[c]
-            parts.append(backend._linear_blocks(Xc, Cx, none, gCx[:, 0], gnone[:, 0],
+            parts.append(backend.linear_blocks(Xc, Cx, none, gCx[:, 0], gnone[:, 0],
                                                 labels=False)[1])  # fmt: skip
         self.K = np.array(parts)  # (n, rows)
-        self.lo, self.hi = backend._linear_blocks(X0, Cx, none, gCx[:, 0], gnone[:, 0],
+        self.lo, self.hi = backend.linear_blocks(X0, Cx, none, gCx[:, 0], gnone[:, 0],
                                                   labels=False)[2:4]  # fmt: skip
         self.expo = np.arange(n)[:, None] - self.fam[None, :]  # (n, rows): c − r
         lin = (self.G1, self.K.sum(axis=0), self.lo, self.hi, self.labels)
@@ -131,7 +131,7 @@ def _unit_rows(backend: SqpBackend, X0, Cx, Cu, gCx, gCu) -> tuple[np.ndarray, n
     """(G at T = 1, each row's derivative order r, labels), once per back-end (G is X0-free)."""
     hit = _ROWS.get(backend)
     if hit is None:
-        G, _, _, _, labels = backend._linear_blocks(X0, Cx, Cu, gCx[:, 0], gCu[:, 0])
+        G, _, _, _, labels = backend.linear_blocks(X0, Cx, Cu, gCx[:, 0], gCu[:, 0])
         fam = np.array([_FAMILY.get(nm, int(nm.rsplit(" ", 1)[-1]) if nm.startswith("end")
                                     else -1) for nm, _, _ in labels], float)  # fmt: skip
         if np.any(fam < 0):  # pragma: no cover - a row family this module does not know

@@ -77,7 +77,7 @@ class SqpBackend:
         self.build_time = time.perf_counter() - t0
 
     # ---- one solve ----------------------------------------------------------------------------
-    def _linear_blocks(self, X0, Cx, Cu, CxT, CuT, labels: bool = True):
+    def linear_blocks(self, X0, Cx, Cu, CxT, CuT, labels: bool = True):
         """See :func:`casadi_interp.solvers.linear_rows.linear_rows`."""
         return linear_rows(self.robot.limits, self.spec, self.times, self.end, X0, Cx, Cu,
                            CxT, CuT, labels)  # fmt: skip
@@ -179,7 +179,7 @@ class SqpBackend:
             tau0 = self.start_torque(X0) if tau0 is None else tau0
         tlo, thi = fam.bounds(self.times, self.k, tau0, joints=np.arange(m))
         ctx = {"off": Cx @ X0, "Cu": Cu, "goff": gCx @ X0, "gCu": gCu, "gp": gp,
-               "lin": lin or self._linear_blocks(X0, Cx, Cu, gCx[:, 0], gCu[:, 0]),
+               "lin": lin or self.linear_blocks(X0, Cx, Cu, gCx[:, 0], gCu[:, 0]),
                "tlo": tlo.ravel(), "thi": thi.ravel(),
                "tlab": [("torque", j, t) for t in self.times for j in range(m)]}  # fmt: skip
         if f.n_dist:
