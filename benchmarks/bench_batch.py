@@ -48,6 +48,7 @@ def run(n: int, seed: int, workers: int, chunksize: int | None,
     if "serial" in modes:
         t0 = time.perf_counter()
         planner = ci.Planner(robot)
+        planner.prepare()  # as warm as the pool's and the cluster's workers (warm_up)
         startup = time.perf_counter() - t0
         t0 = time.perf_counter()
         ref = ci.plan_many(robot, targets, planner=planner, progress=False)

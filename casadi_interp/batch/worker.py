@@ -105,6 +105,6 @@ def warm_worker(robot_d: Mapping, options: dict, _slot: int = 0) -> int:
     """Build the worker's planner (and import everything) before the clock starts
     (``_slot``: which of a Dask worker's threads this task is meant for; only makes the tasks
     distinct)."""
-    _worker_planner(robot_d, options)
+    _worker_planner(robot_d, options).prepare()
     time.sleep(0.2)  # so that the next warm-up task goes to another worker
     return os.getpid()

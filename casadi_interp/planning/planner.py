@@ -28,7 +28,7 @@ from typing import Any
 from ..check.holding import cannot_hold_reason
 from ..check.paths import infeasible_reason
 from ..errors import InputError
-from ..nlp.spec import ProblemSpec
+from ..nlp.spec import ProblemSpec, stage1_spec
 from ..results.result import AttemptRecord, PlanResult
 from ..robot.model import Robot
 from ..solvers import check_solver
@@ -92,6 +92,18 @@ class Planner(AttemptLoop):
         first = self.attempts()[0]
         built = self._build(first.spec, first.solver)
         self.problem, self.backend, self.build_time = built.problem, built.backend, built.build_time
+
+    def prepare(self) -> float:
+        """Build now what the default attempts on the dense SQP build on first use (stage 1's
+        problem, the denser re-solve's), so that a warmed worker's first plans cost what its
+        later ones do; Ipopt's fallbacks (~1-2 s each) stay lazy. The seconds it took."""
+        t0 = time.perf_counter()
+        if self.spec.formulation != "paper":
+            self._build(stage1_spec(self.spec), SQP)
+        for a in self.attempts():
+            if a.solver == SQP:
+                self._build(a.spec, a.solver, budget=a.budget)
+        return time.perf_counter() - t0
 
     @property
     def intervals(self) -> int | None:
