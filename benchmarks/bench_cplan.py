@@ -192,12 +192,19 @@ def inprocess(robot, standalone: CPlanner, reps: int, n_targets: int) -> list[st
         tm.append(t[0])
         rc, t = timed(lambda: comp.plan(tgt, T, q0=q0), 1)
         tc.append(t[0])
+    # back to back (a caller planning with codegen=True only): no in-memory plan between
+    # evicts the compiled plan's working set from the caches
+    _, tb = timed(lambda: comp.plan(tgt, T, q0=q0), reps)
     _, U_alone, _ = standalone.plan(tgt, np.zeros((4, 6)), T)
     same_alone = float(np.abs(rc.controls - U_alone).max())
     diff_mem = float(np.abs(rc.controls - rm.controls).max())
     # where a compiled Table IV plan spends its time
     X0 = np.zeros((4, 6))
     (_, U, _), t_c = timed(lambda: c_planner.plan(tgt, X0, T), reps)
+    # what codegen=True runs: ci_plan_p without the C's dense check (verify.check decides)
+    p4 = comp._build(ProblemSpec(), "sqp").problem.parameters(X0, tgt, T, (), None, None)
+    (_, U_p, _), t_p = timed(lambda: c_planner.plan_p(p4, dense_check=False), reps)
+    assert np.array_equal(U_p, U), "ci_plan_p without the dense check planned otherwise"
     traj, t_traj = timed(lambda: Trajectory(T, X0, U, robot=robot), reps)
     _, t_chk = timed(lambda: verify.check(traj, robot, tgt), reps)
     rows, same, by_c = [], 0, 0
@@ -223,6 +230,8 @@ def inprocess(robot, standalone: CPlanner, reps: int, n_targets: int) -> list[st
         "|---|---|---|---|",
         f"| Table IV ({reps} interleaved plans each) | {1e3 * t4m:.2f} | {1e3 * t4c:.2f} |"
         f" {t4m / t4c:.1f}x |",
+        f"| Table IV, codegen=True back to back ({reps} plans) | | {1e3 * med(tb):.2f} |"
+        f" {t4m / med(tb):.1f}x |",
         f"| {n_targets} witnessed random targets (1 plan each) | {1e3 * med(ra):.2f} |"
         f" {1e3 * med(rb):.2f} | {med(ra) / med(rb):.1f}x (per target median"
         f" {med(ra / rb):.1f}x) |",
@@ -230,10 +239,12 @@ def inprocess(robot, standalone: CPlanner, reps: int, n_targets: int) -> list[st
         f"Table IV controls: codegen=True vs the standalone C planner (-O2 build of the same"
         f" sources) max |dU| = {same_alone:.1e}; vs in memory {diff_mem:.1e}. Random targets:"
         f" same status {same}/{n_targets}, planned by the C attempt {by_c}/{n_targets}.",
-        f"A compiled Table IV plan (median of {reps}): ci_plan {1e3 * med(t_c):.2f} ms,"
-        f" Trajectory {1e3 * med(t_traj):.2f} ms, verify.check {1e3 * med(t_chk):.2f} ms,"
-        f" the rest of Planner.plan {1e3 * (t4c - med(t_c) - med(t_traj) - med(t_chk)):.2f} ms"
-        " (result, clearance report, loss and objective).",
+        f"A compiled Table IV plan (median of {reps}): ci_plan_p without the C's dense check"
+        f" (what codegen=True runs) {1e3 * med(t_p):.2f} ms (ci_plan with it"
+        f" {1e3 * med(t_c):.2f} ms), Trajectory {1e3 * med(t_traj):.2f} ms, verify.check"
+        f" {1e3 * med(t_chk):.2f} ms, the rest of Planner.plan"
+        f" {1e3 * (t4c - med(t_p) - med(t_traj) - med(t_chk)):.2f} ms"
+        " (case, parameters, result, loss and objective).",
         f"Yardstick (benchmarks/yardstick.py: plain warm Ipopt on the frozen Table IV reach"
         f" NLP): {1e3 * yard:.0f} ms;"
         f" codegen=True Table IV = {t4c / yard:.4f} of it (target 2 ms / 200 ms = 0.01),"
