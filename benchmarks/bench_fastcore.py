@@ -140,6 +140,7 @@ def main(argv=None) -> int:
         orc = oracle if rname == "irb120" else bc.Oracle(rb)
         p = planners["auto"] if rname == "irb120" else ci.Planner(rb)
         q0, st = bc.start_of(rb), {}
+        p.prepare()  # the denser re-solve's back-end: built here, not in the first timed plan
         wits = bc.witnessed_targets(rb, n, a.seed, duration=2.0, start=q0, stats=st)
         if rname != "irb120":  # the build's first use, not timed: a Table-IV-like warm-up
             p.plan(wits[0][0], 2.0, q0=q0, raise_on_failure=False)

@@ -121,6 +121,7 @@ def main(argv=None) -> int:
         p = planners["in-memory"] if rname == "irb120" else ci.Planner(rb)
         q0 = bc.start_of(rb)
         wits = bc.witnesses(rb, n + 1, a.seed)
+        p.prepare()  # the SQP attempts' back-ends (the denser re-solve's) built, untimed
         p.plan(wits[-1][0], 2.0, q0=q0, raise_on_failure=False)  # builds, untimed
         for i, (tg, _, _) in enumerate(wits[:n]):
             rows.append(plan_row("witnessed", p, orc, tg, 2.0, q0=q0, problem=f"rand{i:03d}",
@@ -136,6 +137,7 @@ def main(argv=None) -> int:
         cases = tight_cases(rb, a.n_tight + 1, a.seed, stats=st)
         tight_stats[rname] = st
         w = cases[-1]
+        p.prepare()
         p.plan(w.target, w.duration, start=w.start, raise_on_failure=False)  # builds, untimed
         for i, c in enumerate(cases[: a.n_tight]):
             rows.append(plan_row("tight", p, orc, c.target, c.duration, start=c.start,
