@@ -10,18 +10,8 @@ import pytest
 
 from casadi_interp.errors import InputError
 from casadi_interp.motion import dense
-from casadi_interp.motion.trajectory import Trajectory
 
-
-def _plan(
-    order: int = 4, dof: int = 6, intervals: int = 6, duration: float = 3.0, seed: int = 0
-) -> Trajectory:
-    rng = np.random.default_rng(seed)
-    return Trajectory(
-        duration=duration,
-        start=rng.uniform(-1.0, 1.0, size=(order, dof)),
-        controls=rng.uniform(-2.0, 2.0, size=(intervals, dof)),
-    )
+from .test_motion_trajectory import random_plan
 
 
 @pytest.mark.parametrize(
@@ -29,7 +19,7 @@ def _plan(
     [(3.0, 6, 50, 1000.0), (0.1, 4, 7, 1000.0), (2.0, 3, 1, 10.0), (1.0, 10, 20, 33.3)],
 )
 def test_dense_times(duration: float, intervals: int, ppi: int, rate: float) -> None:
-    tr = _plan(order=2, dof=1, intervals=intervals, duration=duration)
+    tr = random_plan(order=2, dof=1, intervals=intervals, duration=duration)
     times = tr.dense_times(points_per_interval=ppi, rate=rate)
     assert times[0] == 0.0 and times[-1] == duration
     assert np.all(np.diff(times) > 0)
@@ -41,7 +31,7 @@ def test_dense_times(duration: float, intervals: int, ppi: int, rate: float) -> 
 
 
 def test_dense_times_bad_arguments() -> None:
-    tr = _plan()
+    tr = random_plan()
     for bad in (0, -3, 2.5, True):
         with pytest.raises(InputError, match="points_per_interval"):
             tr.dense_times(points_per_interval=bad)  # type: ignore[arg-type]
@@ -57,7 +47,7 @@ def test_dense_times_bad_arguments() -> None:
 def test_derivatives_on_the_grid_equal_a_direct_polynomial_sum(order: int) -> None:
     """dense.derivatives at every grid time equals Σ_j x_i[j] s^(j-d)/(j-d)! + u_i s^(n-d)/(n-d)!
     on the interval the time lies in (the right knot of the last interval at T)."""
-    tr = _plan(order=order, dof=3, intervals=5, duration=1.7, seed=order)
+    tr = random_plan(order=order, dof=3, intervals=5, duration=1.7, seed=order)
     steps, t = dense.grid(tr.knot_times, 4, 10.0)
     D = dense.derivatives(tr.knots, tr.controls, tr.dt, steps)
     assert D.shape == (order + 1, 3, t.size) and t.size == 5 * steps + 1

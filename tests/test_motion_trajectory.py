@@ -15,7 +15,7 @@ from casadi_interp.errors import InputError
 from casadi_interp.motion.trajectory import Trajectory
 
 
-def _plan(
+def random_plan(
     order: int = 4, dof: int = 6, intervals: int = 6, duration: float = 3.0, seed: int = 0
 ) -> Trajectory:
     rng = np.random.default_rng(seed)
@@ -53,7 +53,7 @@ class _FakeRobot:
 
 
 def test_properties_and_shapes() -> None:
-    tr = _plan(order=3, dof=2, intervals=5, duration=2.0)
+    tr = random_plan(order=3, dof=2, intervals=5, duration=2.0)
     assert (tr.order, tr.dof, tr.intervals) == (3, 2, 5)
     assert tr.dt == pytest.approx(0.4)
     np.testing.assert_allclose(tr.knot_times, [0.0, 0.4, 0.8, 1.2, 1.6, 2.0], rtol=1e-15)
@@ -81,14 +81,14 @@ def test_arrays_are_read_only_copies() -> None:
 
 
 def test_equality_and_with_robot() -> None:
-    tr = _plan()
+    tr = random_plan()
     robot = _FakeRobot(tr.dof)
     bound = tr.with_robot(robot)
     assert bound.robot is robot
     assert tr.robot is None
     assert bound == tr
     assert bound is not tr
-    assert _plan(seed=1) != tr
+    assert random_plan(seed=1) != tr
     assert "robot" not in repr(bound)
 
 
@@ -97,7 +97,7 @@ def test_equality_and_with_robot() -> None:
 
 @pytest.mark.parametrize("order", [1, 2, 3, 4, 5])
 def test_start_state_exact_at_zero(order: int) -> None:
-    tr = _plan(order=order, dof=3, intervals=4)
+    tr = random_plan(order=order, dof=3, intervals=4)
     values = tr.sample(0.0)[0]
     np.testing.assert_array_equal(values[:order], tr.start)
     np.testing.assert_array_equal(values[order], tr.controls[0])
@@ -105,7 +105,7 @@ def test_start_state_exact_at_zero(order: int) -> None:
 
 @pytest.mark.parametrize("order", [1, 2, 3, 4, 6])
 def test_continuity_at_interior_knots(order: int) -> None:
-    tr = _plan(order=order, dof=4, intervals=7, duration=2.1, seed=order)
+    tr = random_plan(order=order, dof=4, intervals=7, duration=2.1, seed=order)
     at_knots = tr.sample(tr.knot_times)
     for i in range(1, tr.intervals + 1):
         left_end = _poly_end(tr.knots[i - 1], tr.controls[i - 1], tr.dt)
@@ -119,7 +119,7 @@ def test_continuity_at_interior_knots(order: int) -> None:
 
 @pytest.mark.parametrize("order", [1, 2, 3, 4])
 def test_highest_derivative_is_the_control(order: int) -> None:
-    tr = _plan(order=order, dof=3, intervals=5)
+    tr = random_plan(order=order, dof=3, intervals=5)
     frac = np.array([0.0, 1e-9, 0.25, 0.5, 0.999])
     for i in range(tr.intervals):
         t = tr.knot_times[i] + frac * tr.dt
@@ -129,7 +129,7 @@ def test_highest_derivative_is_the_control(order: int) -> None:
 
 @pytest.mark.parametrize("order", [1, 2, 3, 4, 5])
 def test_derivatives_by_central_differences(order: int) -> None:
-    tr = _plan(order=order, dof=3, intervals=4, duration=2.0, seed=7)
+    tr = random_plan(order=order, dof=3, intervals=4, duration=2.0, seed=7)
     h = 1e-5
     # interior points well inside intervals so t +- h stays in the same interval
     t = (np.arange(tr.intervals)[:, None] + np.array([0.2, 0.5, 0.8])).ravel() * tr.dt
@@ -140,7 +140,7 @@ def test_derivatives_by_central_differences(order: int) -> None:
 
 @pytest.mark.parametrize("order", [1, 2, 3, 4])
 def test_against_numerical_integration(order: int) -> None:
-    tr = _plan(order=order, dof=3, intervals=5, duration=2.5, seed=11 + order)
+    tr = random_plan(order=order, dof=3, intervals=5, duration=2.5, seed=11 + order)
     dof = tr.dof
 
     def rhs(_t: float, y: np.ndarray, u: np.ndarray) -> np.ndarray:
@@ -174,24 +174,24 @@ def test_against_numerical_integration(order: int) -> None:
 
 def test_named_derivatives_of_low_order_chains() -> None:
     t = np.linspace(0.0, 1.0, 11)
-    first = _plan(order=1, dof=2, intervals=3, duration=1.0)
+    first = random_plan(order=1, dof=2, intervals=3, duration=1.0)
     s1 = first.sample(t)
     np.testing.assert_array_equal(first.position(t), s1[:, 0])
     np.testing.assert_array_equal(first.velocity(t), s1[:, 1])
     np.testing.assert_array_equal(first.acceleration(t), 0.0)
     np.testing.assert_array_equal(first.jerk(t), 0.0)
-    second = _plan(order=2, dof=2, intervals=3, duration=1.0)
+    second = random_plan(order=2, dof=2, intervals=3, duration=1.0)
     s2 = second.sample(t)
     np.testing.assert_array_equal(second.acceleration(t), s2[:, 2])
     np.testing.assert_array_equal(second.jerk(t), 0.0)
-    third = _plan(order=3, dof=2, intervals=3, duration=1.0)
+    third = random_plan(order=3, dof=2, intervals=3, duration=1.0)
     np.testing.assert_array_equal(third.jerk(t), third.sample(t)[:, 3])
     idx = np.minimum((t / third.dt).astype(int), 2)
     np.testing.assert_array_equal(third.jerk(t), third.controls[idx])
 
 
 def test_times_within_tolerance_are_clipped() -> None:
-    tr = _plan(duration=3.0)
+    tr = random_plan(duration=3.0)
     tol = 1e-12 * 3.0
     np.testing.assert_array_equal(tr.sample(3.0 + 0.5 * tol), tr.sample(3.0))
     np.testing.assert_array_equal(tr.sample(-0.5 * tol), tr.sample(0.0))
@@ -234,7 +234,7 @@ def test_property_continuity_and_boundary(
 
 @pytest.mark.parametrize("order", [1, 2, 4])
 def test_torques_with_fake_robot(order: int) -> None:
-    tr = _plan(order=order, dof=3, intervals=4, duration=2.0).with_robot(_FakeRobot(3))
+    tr = random_plan(order=order, dof=3, intervals=4, duration=2.0).with_robot(_FakeRobot(3))
     t = np.linspace(0.0, 2.0, 37)
     tau = tr.torques(t)
     q, qd = tr.position(t), tr.velocity(t)
@@ -248,11 +248,11 @@ def test_torques_with_fake_robot(order: int) -> None:
 
 def test_torques_without_robot_raises() -> None:
     with pytest.raises(InputError, match="robot"):
-        _plan().torques(0.1)
+        random_plan().torques(0.1)
 
 
 def test_torques_dof_mismatch_raises() -> None:
-    tr = _plan(dof=3).with_robot(_FakeRobot(2))
+    tr = random_plan(dof=3).with_robot(_FakeRobot(2))
     with pytest.raises(InputError, match="3-joint"):
         tr.torques(0.1)
 
@@ -287,13 +287,13 @@ def test_bad_arrays_raise(start: object, controls: object, name: str) -> None:
 
 @pytest.mark.parametrize("t", [3.0 + 1e-9, -1e-9, 10.0, float("nan"), float("inf"), [0.1, 4.0]])
 def test_sample_out_of_range_raises(t: object) -> None:
-    tr = _plan(duration=3.0)
+    tr = random_plan(duration=3.0)
     with pytest.raises(InputError, match=r"within \[0, 3\.0\]"):
         tr.sample(t)
 
 
 def test_sample_bad_t_type_raises() -> None:
-    tr = _plan()
+    tr = random_plan()
     with pytest.raises(InputError, match="t must"):
         tr.sample(np.zeros((2, 2)))
     with pytest.raises(InputError, match="t must"):
