@@ -186,7 +186,8 @@ def compiled_candidate(robot: Robot, built: Built, case: Case) -> Candidate | No
     p = case.params(built)
     t0 = time.perf_counter()
     # the C's own dense check would repeat what candidate()'s verify.check (the independent
-    # oracle, path constraints included) decides: about half a Table IV ci_plan_p
+    # oracle, path constraints included) decides: about a third of a Table IV ci_plan_p
+    # (bench_cplan.py: 0.88 ms without it, 1.31 ms with it)
     code, U, info = planner.plan_p(p, dense_check=False)
     if code == 1:  # the C's own input check (e.g. a start outside the limits): Python decides
         return None
