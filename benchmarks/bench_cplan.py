@@ -39,6 +39,7 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import os
 import platform
 import subprocess
 import sys
@@ -171,8 +172,6 @@ def main(argv=None) -> int:
 
 def inprocess(robot, standalone: CPlanner, reps: int, n_targets: int) -> list[str]:
     """codegen=True (the C planner in this process) against the in-memory planner."""
-    import os
-
     T, q0, tgt = 2.0, np.zeros(6), ci.paper_target()
     os.environ[cache.CACHE_ENV] = tempfile.mkdtemp(prefix="bench-cplan-cache-")
     native.forget()
@@ -257,8 +256,6 @@ def inprocess(robot, standalone: CPlanner, reps: int, n_targets: int) -> list[st
 
 def tasks_inproc(robot, reps: int) -> int:
     """Planner(codegen=True) against the in-memory planner on one task per GROUPS structure."""
-    import os
-
     os.environ[cache.CACHE_ENV] = tempfile.mkdtemp(prefix="bench-cplan-cache-")
     native.forget()
     comp, mem, X0 = ci.Planner(robot, codegen=True), ci.Planner(robot), np.zeros((4, 6))
@@ -282,9 +279,8 @@ def tasks_inproc(robot, reps: int) -> int:
 
 def families(robot, names, n: int, out: Path) -> int:
     """C (ci_plan_p, the codegen=True library) vs the Python SQP under the same rule, per task
-    family, on seeds 0..n-1."""
-    import os
-
+    family, on seeds 0..n-1; the printed lines and their totals also go to
+    ``bench_cplan_families.md``."""
     os.environ[cache.CACHE_ENV] = tempfile.mkdtemp(prefix="bench-cplan-cache-")
     native.forget()
     py, X0, T = ci.Planner(robot, solver="sqp"), np.zeros((4, 6)), 2.0
@@ -335,7 +331,18 @@ def families(robot, names, n: int, out: Path) -> int:
             f" rule) {np.median(pms):.1f} ms, ratio {np.median(pms) / np.median(cms):.0f}x;"
             f" C planner compiled in {compile_s:.1f} s")  # fmt: skip
         print(lines[-1], flush=True)
+    every = [r for r in rows if r["python_ok"] and r["c_code"] == 0]
+    errs = np.array([r["controls_rel"] for r in every])
+    objs = np.array([r["objective_rel"] for r in every])
+    lines += ["", f"Totals over {len(rows)} seeds: the same success"
+              f" {sum((r['c_code'] == 0) == r['python_ok'] for r in rows)} by C's own check,"
+              f" {sum(r['c_by_verify_check'] == r['python_ok'] for r in rows)} by verify.check"
+              f" (codegen=True's rule); both plan {len(every)}: controls <= 1e-8"
+              f" {int(np.sum(errs <= 1e-8))}, <= 1e-6 {int(np.sum(errs <= 1e-6))}, max"
+              f" {errs.max(initial=0):.1e}; objectives max rel diff {objs.max(initial=0):.1e}"]
+    print(lines[-1], flush=True)
     out.mkdir(parents=True, exist_ok=True)
+    (out / "bench_cplan_families.md").write_text("\n".join(lines) + "\n")
     with open(out / "bench_cplan_families.csv", "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(rows[0]))
         w.writeheader()
