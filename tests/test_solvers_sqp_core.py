@@ -55,3 +55,27 @@ def test_equality_constrained_convex_qp_is_solved_to_its_closed_form():
 def test_violation_is_the_distance_outside_the_bounds():
     g = np.array([-1.0, 0.5, 3.0])
     np.testing.assert_array_equal(sqp_core.violation(g, np.zeros(3), np.ones(3)), [1.0, 0.0, 2.0])
+
+
+def test_a_stop_found_with_the_projected_curvature_is_confirmed_by_a_newton_step():
+    """With ``curvature`` and ``newton_feas``, a converged stop reached before any Newton step
+    asks evaluate(exact=True) once at that point and stops only when Newton's step is small
+    too; without curvature no exact evaluation is asked for."""
+    asked = []
+
+    def evaluate(x, jac=True, lam=None, exact=False):
+        if jac:
+            asked.append(exact)
+        f = float((x[0] - 1.0) ** 2 + x[1] ** 2) + 1.0  # > tol_f: not a zero-residual stop
+        g = np.array([x[0] + x[1]])
+        return f, np.array([2 * (x[0] - 1.0), 2 * x[1]]), 2 * np.eye(2), g, np.ones((1, 2)), f
+
+    lo = hi = np.array([1.0])
+    x_star = np.array([1.0, 0.0])  # the solution: a first QP step of zero
+    opts = sqp_core.Options(curvature=True, newton_feas=1e-4)
+    res = sqp_core.solve(evaluate, x_star, lo, hi, opts)
+    assert res.solved and np.allclose(res.x, x_star, atol=1e-12)
+    assert asked == [False, True]  # the stop was confirmed with the exact curvature
+    asked.clear()
+    res = sqp_core.solve(evaluate, x_star, lo, hi, sqp_core.Options(curvature=True))
+    assert res.solved and asked == [False]  # newton_feas = 0: no Newton confirmation

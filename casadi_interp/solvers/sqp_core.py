@@ -194,8 +194,14 @@ def solve(evaluate, x0, lo, hi, opts: Options | None = None,
         if viol.max(initial=0.0) <= o.tol_feas and (
             step <= o.tol_step * (1 + float(np.max(np.abs(x)))) or f <= o.tol_f
         ):
-            status, message = "converged", "step and constraint violation below tolerance"
             _note(trace, row, 0.0)
+            if o.curvature and o.newton_feas and not newton and not f <= o.tol_f:
+                # a stop found with the projected curvature: where a partial goal leaves a flat
+                # valley its step understates the distance to the solution; Newton's confirms
+                newton = True
+                f, grad, H, g, J, loss = evaluate(x, lam=lam, exact=True)
+                continue
+            status, message = "converged", "step and constraint violation below tolerance"
             record()
             it -= 1
             break
