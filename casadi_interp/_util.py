@@ -19,6 +19,7 @@ from typing import Any, Generic, TypeVar
 import numpy as np
 
 from .errors import CasadiInterpError, InputError, UnitsWarning
+from .tolerances import ROTATION_TOL
 
 try:  # Python >= 3.11
     import tomllib
@@ -140,8 +141,9 @@ def finite_vec3(value: Any, what: str, error: type[CasadiInterpError] = InputErr
 
 
 def as_rotation(R: Any, what: str, error: type[CasadiInterpError] = InputError) -> np.ndarray:
-    """A 3x3 rotation matrix as float, checked (R Rᵀ = I to 1e-6, det +1) and made exactly
-    orthonormal (kept bit for bit when it is to round-off); ``error`` names the failure."""
+    """A 3x3 rotation matrix as float, checked (R Rᵀ = I to :data:`.tolerances.ROTATION_TOL`,
+    det +1) and made exactly orthonormal (kept bit for bit when it is to round-off);
+    ``error`` names the failure."""
     try:
         R = np.asarray(R, dtype=float)
     except (TypeError, ValueError) as e:
@@ -151,7 +153,7 @@ def as_rotation(R: Any, what: str, error: type[CasadiInterpError] = InputError) 
     if not np.all(np.isfinite(R)):
         raise error(f"{what}: matrix has non-finite entries")
     err = np.abs(R @ R.T - np.eye(3)).max()
-    if err > 1e-6 or np.linalg.det(R) < 0:
+    if err > ROTATION_TOL or np.linalg.det(R) < 0:
         raise error(
             f"{what}: not a rotation matrix (|R Rᵀ − I| = {err:.3g}, det = {np.linalg.det(R):.6g});"
             " need R Rᵀ = I and det R = +1"

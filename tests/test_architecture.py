@@ -263,7 +263,7 @@ def test_no_folder_cycles():
 #: public names and is outside the order). The optional heavy parts (plots, codegen) are
 #: imported on use; the edge still counts.
 LAYERS: list[tuple[str, ...]] = [
-    ("errors", "rotation"),
+    ("errors", "rotation", "tolerances"),
     ("_util",),
     ("robot",),  # numpy data, loaders, numeric kinematics and dynamics, IK
     ("symbolic",),  # CasADi graphs of FK, Jacobian and inverse dynamics
@@ -308,7 +308,7 @@ def test_folders_import_only_lower_layers():
 
 def test_top_level_keeps_only_the_base_modules():
     flat = sorted(p.stem for p in PACKAGE.glob("*.py") if p.stem != "__init__")
-    assert flat == ["_util", "errors", "rotation"], flat
+    assert flat == ["_util", "errors", "rotation", "tolerances"], flat
 
 
 # --- module size ------------------------------------------------------------------------------

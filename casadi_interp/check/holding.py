@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from ..robot import rnea
-from .verify import LIMIT_ATOL, LIMIT_RTOL
+from ..tolerances import LIMIT_ATOL, LIMIT_RTOL
 
 log = logging.getLogger(__name__)
 

@@ -12,16 +12,13 @@ import numpy as np
 from ..robot import rnea
 from ..task.goal import goal_errors
 from ..task.target import JointTarget
+from ..tolerances import LIMIT_ATOL, LIMIT_RTOL, TARGET_TOL
 from .paths import PathViolation, path_check
 from .workspace import dense_check
 
 if TYPE_CHECKING:
     from ..collision.checker import CollisionViolation
 
-# The numerical contract: what "reached" and "within limits" mean.
-TARGET_TOL = 1e-8  # position [m], rotation (Frobenius of R − R*), twist [m/s, rad/s]
-LIMIT_RTOL = 1e-6  # relative slack on every limit
-LIMIT_ATOL = 1e-9  # absolute slack [rad, rad/s, N m]
 
 
 @dataclass(frozen=True)

@@ -12,6 +12,7 @@ import casadi as ca
 import numpy as np
 
 from ..errors import InputError
+from ..tolerances import KNOT_TOL
 
 __all__ = [
     "point_maps",
@@ -202,7 +203,7 @@ def _time_maps(n: int, k: int, dt: float, times: tuple) -> tuple[np.ndarray, np.
     nd = max(ND, n + 1)
     Cx, Cu = np.zeros((nd, len(times), n)), np.zeros((nd, len(times), k))
     for j, t in enumerate(times):
-        i = min(max(int(np.ceil(t / dt - 1e-12)) - 1, 0), k - 1)
+        i = min(max(int(np.ceil(t / dt - KNOT_TOL)) - 1, 0), k - 1)
         E, F = taylor_matrices(n, (t / dt - i) * dt)
         u = E @ Su[i]
         u[:, i] += F

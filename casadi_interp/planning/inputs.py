@@ -19,6 +19,7 @@ from ..task.path_rows import PathSpec, pinned
 from ..task.paths import KeepAxis, LinePath, TcpBox, check_constraints
 from ..task.target import JointTarget
 from ..task.task import END_MODES, CollisionSpec, TaskSpec, check_via, default_intervals, is_target
+from ..tolerances import START_TOL
 from .attempt import Case
 
 
@@ -60,13 +61,13 @@ def start_state(robot: Robot, order: int, q0, start) -> np.ndarray:
     degrees = bool(given) and check_angles(X0[0], given, angular=revolute)
     for j, nm in enumerate(robot.joint_names):
         q = X0[0, j]
-        if not (robot.q_min[j] - 1e-9 <= q <= robot.q_max[j] + 1e-9):
+        if not (robot.q_min[j] - START_TOL <= q <= robot.q_max[j] + START_TOL):
             raise InputError(
                 f"start position of joint {j + 1} ({nm!r}) is {q:.6g} rad, outside its limits"
                 f" [{robot.q_min[j]:.6g}, {robot.q_max[j]:.6g}]"
                 + (" (degrees? angles are in rad)" if degrees else "")
             )
-        if order >= 2 and abs(X0[1, j]) > robot.v_max[j] * (1 + 1e-9):
+        if order >= 2 and abs(X0[1, j]) > robot.v_max[j] * (1 + START_TOL):
             raise InputError(
                 f"start velocity of joint {j + 1} ({nm!r}) is {X0[1, j]:.6g} rad/s, beyond"
                 f" v_max = {robot.v_max[j]:.6g}"

@@ -25,6 +25,7 @@ import casadi as ca
 import daqp
 import numpy as np
 
+from .. import tolerances
 from ..errors import CodegenError
 from ..nlp import rules
 from ..nlp.problem import Problem
@@ -138,6 +139,9 @@ def _options(bes) -> list[str]:
     zero_tol = inspect.signature(daqp.solve).parameters["zero_tol"].default
     out.append(f"#define ZERO_TOL {_c(zero_tol)}")
     out.append(f"#define QP_PRIMAL_TOL {_c(sqp_core.QP_PRIMAL_TOL)}")
+    for name in ("TARGET_TOL", "LIMIT_RTOL", "LIMIT_ATOL", "START_TOL", "KNOT_TOL",
+                 "ROTATION_TOL"):  # what the check and the input checks accept
+        out.append(f"#define {name} {_c(getattr(tolerances, name))}")
     out.append(f"#define GN_REG {_c(sqp.GN_REG)}")
     if o1.max_elastic or o2.max_elastic:
         raise CodegenError("codegen --planner: sqp option max_elastic is not in the C planner")
