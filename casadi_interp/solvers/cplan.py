@@ -120,7 +120,8 @@ def layout(robot, spec: ProblemSpec) -> dict[str, int]:
             "P_T": pr.n_p - 1, "GOALS": len(pr.goals)}  # fmt: skip
 
 _SHARED = ("tol_feas", "tol_step", "screen", "elastic_penalty", "max_backtracks",
-           "screen_rounds", "screen_break", "mu_factor", "mu_floor", "armijo", "tiny_step")
+           "screen_rounds", "screen_break", "mu_factor", "mu_floor", "armijo", "tiny_step",
+           "stall_feas", "stall_window")
 
 def _options(bes) -> list[str]:
     """The SQP's options as C, read from the back-ends' own ``sqp_core.Options``: shared by
@@ -141,11 +142,10 @@ def _options(bes) -> list[str]:
     out.append(f"#define GN_REG {_c(sqp.GN_REG)}")
     if o1.max_elastic or o2.max_elastic:
         raise CodegenError("codegen --planner: sqp option max_elastic is not in the C planner")
-    if o1.f_stall or o2.f_stall:
-        raise CodegenError("codegen --planner: sqp option f_stall is not in the C planner")
     for tag, o in (("S1", o1), ("S2", o2)):
         out += [f"#define {tag}_MAX_ITER {int(o.max_iter)}", f"#define {tag}_TOL_F {_c(o.tol_f)}",
                 f"#define {tag}_CURVATURE {int(bool(o.curvature))}",
+                f"#define {tag}_F_STALL {_c(o.f_stall)}",
                 f"#define {tag}_NEWTON_FEAS {_c(o.newton_feas if o.curvature else 0.0)}"]
     out += [f"#define NRHO {len(curvature.RHO_STEPS)}",
             _arr("RHO_STEPS", curvature.RHO_STEPS, "[NRHO]")]  # fmt: skip

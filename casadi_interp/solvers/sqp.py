@@ -31,6 +31,8 @@ from .sqp_objective import SmoothnessObjective
 #: Gauss–Newton's Hessian 2JᵀJ + GN_REG·I on the "paper" residual (JᵀJ is singular: fewer
 #: residuals than controls); the generated C planner reads it
 GN_REG = 1e-8
+#: the "paper" problem's stall rule (``sqp_core.Options.f_stall``; the C planner reads it)
+PAPER_F_STALL = 0.01
 
 
 class SqpBackend:
@@ -69,6 +71,12 @@ class SqpBackend:
             # all; a stalled start is better abandoned for the next seeded one (measured on
             # benchmarks/bench_fastcore.py: the long tail was stalls of 60–230 iterations)
             self.opts.max_iter = min(max_iter, 40)
+            # and a trial whose loss fell by less than 1 % over 3 iterations has stalled at a
+            # local minimum (on a branch its limits forbid): the next seeded one starts at once
+            # (witnessed IRB-120, UR5, Panda targets, seeds 0-1, and Table IV at T = 1-2 s:
+            # 236 of 250 failed trials end earlier, 3,155 of their 6,712 iterations saved; none
+            # of 323 trials that reached loss < 1e-12 ever fell by less than 1.7 % over 3)
+            self.opts.f_stall = PAPER_F_STALL
         n_obs = getattr(problem, "n_obstacle", 0)
         self.function = SqpFunction(robot, s, self.goals, self.collision, self.paths, n_obs,
                                     self.times, compiled)  # fmt: skip

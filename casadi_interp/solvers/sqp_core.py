@@ -47,9 +47,12 @@ class Options:
     #: pass the QP's multipliers to ``evaluate(x, lam=...)`` so that it can add constraint
     #: curvature to H (the caller keeps H positive semidefinite)
     curvature: bool = False
-    #: stop (converged) once feasible to 1e-8 when f fell by less than this fraction over the
-    #: last 3 iterations (0 = off): the free-time SQP's crawl on a degenerate vertex
+    #: stop (converged) once feasible to ``stall_feas`` when f fell by less than this fraction
+    #: over the last ``stall_window`` iterations (0 = off): the free-time SQP's crawl on a
+    #: degenerate vertex, a stage-1 trial stalled at a local minimum of eq. (12)
     f_stall: float = 0.0
+    stall_feas: float = 1e-8
+    stall_window: int = 3
     #: give up (status "elastic_limit") after this many elastic steps (0 = never): a check that
     #: only asks whether a plan exists need not run a hopeless solve to max_iter
     max_elastic: int = 0
@@ -239,8 +242,9 @@ def solve(evaluate, x0, lo, hi, opts: Options | None = None,
         else:
             f, grad, H, g, J, loss = evaluate(x, lam=lam) if o.curvature else evaluate(x)
         record()
-        if (o.f_stall and len(objectives) > 3 and violations[-1] <= 1e-8
-                and objectives[-4] - f <= o.f_stall * abs(f)):  # fmt: skip
+        w = o.stall_window
+        if (o.f_stall and len(objectives) > w and violations[-1] <= o.stall_feas
+                and objectives[-1 - w] - f <= o.f_stall * abs(f)):  # fmt: skip
             status, message = "converged", "objective stalled (feasible)"
             break
     solved = status == "converged"
