@@ -128,21 +128,13 @@ class GoalSpec:
 
     def residual(self, robot, q, qd, gp) -> ca.SX:
         """The least-squares residual of stage 1: for the paper's goal eq. (12) itself (its
-        Euler angles, their differences modulo 2π); otherwise the equality rows (tolerances
-        taken as exact)."""
+        Euler angles); otherwise the equality rows (tolerances taken as exact)."""
         if self.is_full:
             T, tw = robot.symbolic.fk_twist(q, qd)
             Rt = ca.reshape(gp[_R], 3, 3).T
             ang = ca.vertcat(*paper_euler(T[:3, :3], ca.atan2, ca.sqrt))
             ang_t = ca.vertcat(*paper_euler(Rt, ca.atan2, ca.sqrt))
-            # each angle difference modulo 2π (into [-π, π): the loss eq. (12) is judged by,
-            # and no jump where an angle crosses ±π — the UR5's yaw at q = 0, the Panda's roll
-            # at its home, on atan2's branch cut: there the seeds' noise chose the sign of a
-            # 2π offset, and stage 1 turned the tool the long way round); the identity,
-            # bit for bit, where |difference| < π
-            d = ang - ang_t
-            d = d - 2 * np.pi * ca.floor((d + np.pi) / (2 * np.pi))
-            return ca.vertcat(T[:3, 3] - gp[_P], d, tw - ca.vertcat(gp[_V], gp[_W]))
+            return ca.vertcat(T[:3, 3] - gp[_P], ang - ang_t, tw - ca.vertcat(gp[_V], gp[_W]))
         exact = GoalSpec(self.kind, self.dof, self.tool_axis, self.linear, self.angular,
                          self.joint_velocity)  # fmt: skip
         rows, lo, hi, lab = exact.rows(robot, q, qd, gp)
