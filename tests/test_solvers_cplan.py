@@ -82,10 +82,13 @@ def test_random_targets_agree_with_python(cplanner, pyplanner, irb120):
 def test_a_start_at_joint_limits_agrees_with_python(cplanner, pyplanner, irb120):
     """Joints 1 and 3 resting at a limit: on the first interval the margin never tightens a
     bound past the start's own value (the points there would be infeasible otherwise), in C
-    as in Python (same controls)."""
+    as in Python (same controls). The target keeps the wrist off its singularity (q5 ≠ 0):
+    there, with a zero twist, the reach optimum is degenerate (Newton's curvature nearly
+    singular along the valley of equivalent wrist angles: the C SQP's QP once stepped 2.7e-3
+    along it where Python's stopped, the objective 2e-8 apart)."""
     start = np.zeros((4, 6))
     start[0, 0], start[0, 2] = irb120.q_min[0], irb120.q_max[2]
-    q = start[0] + np.array([1.0, 0.3, -0.8, 0.2, 0.0, 0.4])
+    q = start[0] + np.array([1.0, 0.3, -0.8, 0.2, 0.5, 0.4])
     code, _ = _agree(cplanner, pyplanner, ci.Target.from_pose(irb120.fk(q)), start)
     assert code == 0
 

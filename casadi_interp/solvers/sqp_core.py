@@ -56,12 +56,16 @@ class Options:
     #: give up (status "elastic_limit") after this many elastic steps (0 = never): a check that
     #: only asks whether a plan exists need not run a hopeless solve to max_iter
     max_elastic: int = 0
-    #: with ``curvature``: from the first full step (α = 1) taken at a largest row violation
-    #: of at most this on, ask ``evaluate(x, lam=..., exact=True)`` for the exact
+    #: with ``curvature``: from the first full step (α = 1) that lands at a largest row
+    #: violation of at most this on, ask ``evaluate(x, lam=..., exact=True)`` for the exact
     #: (convexified) curvature: Newton steps (0 = never). The projected curvature alone
     #: converges only linearly where a partial goal leaves a flat valley (rate ~0.6 on
     #: position-only goals), and its stop then falls where the merit's rounding stops the
-    #: line search, ~1e-6 from the solution (issue #19: the C and Python SQPs parted there)
+    #: line search, ~1e-6 from the solution (issue #19: the C and Python SQPs parted there).
+    #: Where the step lands, not where it starts: a steered seed is feasible but far from the
+    #: optimum, and on a 7-joint arm its first full step left it at violations ~1e-3, where
+    #: the exact model's steps crept (witnessed Panda targets, seeds 0-1, 30 each: every
+    #: attempt's iterations 2,745 -> 2,474, the largest 224 -> 160; UR5 and IRB-120 the same)
     newton_feas: float = 0.0
 
 
@@ -237,7 +241,8 @@ def solve(evaluate, x0, lo, hi, opts: Options | None = None,
         _note(trace, row, alpha)
         x = xt
         if o.curvature and o.newton_feas:
-            newton = newton or (alpha == 1.0 and viol.max(initial=0.0) <= o.newton_feas)
+            newton = newton or (alpha == 1.0
+                                and violation(gt, lo, hi).max(initial=0.0) <= o.newton_feas)
             f, grad, H, g, J, loss = evaluate(x, lam=lam, exact=newton)
         else:
             f, grad, H, g, J, loss = evaluate(x, lam=lam) if o.curvature else evaluate(x)
