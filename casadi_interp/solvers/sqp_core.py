@@ -47,18 +47,25 @@ class Options:
     #: pass the QP's multipliers to ``evaluate(x, lam=...)`` so that it can add constraint
     #: curvature to H (the caller keeps H positive semidefinite)
     curvature: bool = False
-    #: stop (converged) once feasible to 1e-8 when f fell by less than this fraction over the
-    #: last 3 iterations (0 = off): the free-time SQP's crawl on a degenerate vertex
+    #: stop (converged) once feasible to ``stall_feas`` when f fell by less than this fraction
+    #: over the last ``stall_window`` iterations (0 = off): the free-time SQP's crawl on a
+    #: degenerate vertex, a stage-1 trial stalled at a local minimum of eq. (12)
     f_stall: float = 0.0
+    stall_feas: float = 1e-8
+    stall_window: int = 3
     #: give up (status "elastic_limit") after this many elastic steps (0 = never): a check that
     #: only asks whether a plan exists need not run a hopeless solve to max_iter
     max_elastic: int = 0
-    #: with ``curvature``: from the first full step (α = 1) taken at a largest row violation
-    #: of at most this on, ask ``evaluate(x, lam=..., exact=True)`` for the exact
+    #: with ``curvature``: from the first full step (α = 1) that lands at a largest row
+    #: violation of at most this on, ask ``evaluate(x, lam=..., exact=True)`` for the exact
     #: (convexified) curvature: Newton steps (0 = never). The projected curvature alone
     #: converges only linearly where a partial goal leaves a flat valley (rate ~0.6 on
     #: position-only goals), and its stop then falls where the merit's rounding stops the
-    #: line search, ~1e-6 from the solution (issue #19: the C and Python SQPs parted there)
+    #: line search, ~1e-6 from the solution (issue #19: the C and Python SQPs parted there).
+    #: Where the step lands, not where it starts: a steered seed is feasible but far from the
+    #: optimum, and on a 7-joint arm its first full step left it at violations ~1e-3, where
+    #: the exact model's steps crept (witnessed Panda targets, seeds 0-1, 30 each: every
+    #: attempt's iterations 2,745 -> 2,474, the largest 224 -> 160; UR5 and IRB-120 the same)
     newton_feas: float = 0.0
 
 
@@ -240,13 +247,15 @@ def solve(evaluate, x0, lo, hi, opts: Options | None = None,
         _note(trace, row, alpha)
         x = xt
         if o.curvature and o.newton_feas:
-            newton = newton or (alpha == 1.0 and viol.max(initial=0.0) <= o.newton_feas)
+            newton = newton or (alpha == 1.0
+                                and violation(gt, lo, hi).max(initial=0.0) <= o.newton_feas)
             f, grad, H, g, J, loss = evaluate(x, lam=lam, exact=newton)
         else:
             f, grad, H, g, J, loss = evaluate(x, lam=lam) if o.curvature else evaluate(x)
         record()
-        if (o.f_stall and len(objectives) > 3 and violations[-1] <= 1e-8
-                and objectives[-4] - f <= o.f_stall * abs(f)):  # fmt: skip
+        w = o.stall_window
+        if (o.f_stall and len(objectives) > w and violations[-1] <= o.stall_feas
+                and objectives[-1 - w] - f <= o.f_stall * abs(f)):  # fmt: skip
             status, message = "converged", "objective stalled (feasible)"
             break
     solved = status == "converged"
