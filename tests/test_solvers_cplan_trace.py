@@ -16,10 +16,9 @@ import pytest
 
 import casadi_interp as ci
 from casadi_interp.codegen.cplan import task_case
+from casadi_interp.nlp import rules
 from casadi_interp.nlp.spec import stage1_spec
-from casadi_interp.planning.attempt import rng
 from casadi_interp.solvers import native
-from casadi_interp.solvers.cplan import SCALE
 
 from .test_solvers_cplan import random_target
 from .test_solvers_cplan_tasks import fast_cache  # noqa: F401  (the fixture)
@@ -102,7 +101,7 @@ def test_c_trace_equals_the_python_sqp_trace(irb120, fast_cache):  # noqa: F811
         for t in trials:
             c1 = [r for r in rows if r["stage"] == 1 and r["trial"] == t]
             tr: list = []
-            b1.backend.solve(SCALE * rng(t).standard_normal(b1.problem.n_x), p1, trace=tr)
+            b1.backend.solve(rules.perturbed_guess(t, b1.problem.n_x), p1, trace=tr)
             assert c1[0]["x"] == pytest.approx(tr[0].x, abs=0), name  # the same guesses
             part = first_parting(tr, c1, X1_TOL, X1_TOL, TIE)
             assert part is None, (name, "stage 1 trial", t, part)

@@ -10,21 +10,31 @@ import pytest
 import casadi_interp as ci
 from casadi_interp import tolerances
 from casadi_interp.errors import InputError, TargetError
+from casadi_interp.nlp import rules
 from casadi_interp.nlp.spec import ProblemSpec
 from casadi_interp.solvers.cplan import planner_sources
 
 NAMES = ("TARGET_TOL", "LIMIT_RTOL", "LIMIT_ATOL", "START_TOL", "KNOT_TOL", "ROTATION_TOL")
+#: stage 1's and the steered seed's numbers (nlp.rules), which the C planner shares too
+RULES = ("STAGE1_SOLVED", "STAGE1_STALLED", "STEER_REG")
 
 
 def test_the_generated_c_planner_defines_every_tolerance_from_this_module(irb120):
     """Each tolerance is #defined once in the C source, to the Python value bit for bit, and
     the planner's code uses it."""
     src = planner_sources(irb120, ProblemSpec())["casadi_interp_plan.c"]
-    for name in NAMES:
+    for module, name in [(tolerances, n) for n in NAMES] + [(rules, n) for n in RULES]:
         found = re.findall(rf"#define {name} (\S+)", src)
         assert len(found) == 1, name
-        assert float.fromhex(found[0]) == getattr(tolerances, name), name
+        assert float.fromhex(found[0]) == getattr(module, name), name
         assert re.search(rf"\b{name}\b", src.split(f"#define {name} ")[1]), name  # used
+    assert f"#define NTRIALS {rules.STAGE1_TRIALS}" in src
+    # the perturbed guesses: rules.perturbed_guess's, every trial
+    body = src.split("PERTURB[NTRIALS][K * M] = {")[1].split("};")[0]
+    numbers = [float.fromhex(v) for v in re.findall(r"-?0x[0-9a-fA-F.]+p[-+]?\d+", body)]
+    k = ProblemSpec().intervals * irb120.dof
+    want = np.concatenate([rules.perturbed_guess(t, k) for t in range(rules.STAGE1_TRIALS)])
+    assert np.array_equal(np.array(numbers), want)
 
 
 def test_a_start_within_start_tol_of_a_limit_is_accepted_beyond_it_refused(irb120):

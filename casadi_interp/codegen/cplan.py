@@ -9,6 +9,7 @@ import numpy as np
 
 from ..errors import CodegenError
 from ..motion.trajectory import Trajectory
+from ..nlp import rules
 from ..nlp.spec import ProblemSpec
 from ..planning import seed
 from ..planning.attempt import Case
@@ -60,7 +61,7 @@ def reference_case(planner, case: Case):
     the C planner (no fallbacks). (ok, controls (k, m) or None when stage 1 stalled)."""
     s = case.spec
     end, loss, _, _ = planner._stage1(case)
-    if loss > 1e-4:
+    if loss > rules.STAGE1_STALLED:
         return False, None
     x0 = seed.steer_controls(s.order, s.intervals, case.X0, end, case.T).ravel()
     built = planner._build(s, "sqp")

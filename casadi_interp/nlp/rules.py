@@ -24,6 +24,26 @@ from functools import lru_cache
 
 import numpy as np
 
+#: stage 1 (eq. 12 at the knots): this many seeded perturbed guesses, each
+#: STAGE1_SCALE · N(0, 1) per control (:func:`perturbed_guess`), until one reaches
+#: STAGE1_SOLVED (the paper reports 6.27e-12); a best loss above STAGE1_STALLED is a local
+#: minimum whose end state is no goal. The generated C planner is written with the same.
+STAGE1_TRIALS = 3
+STAGE1_SCALE = 0.1
+STAGE1_SOLVED = 1e-12
+STAGE1_STALLED = 1e-4
+#: the seeds of the perturbed guesses: GUESS_SEED + trial
+GUESS_SEED = 1000
+#: the ridge on the steered guess's quadratic (planning.seed.steer_controls; the C planner's
+#: steer): its KKT system stays solvable where a derivative's weight vanishes
+STEER_REG = 1e-12
+
+
+def perturbed_guess(trial: int, n: int, scale: float = STAGE1_SCALE) -> np.ndarray:
+    """The ``trial``-th perturbed guess (n,): scale · N(0, 1), seeded GUESS_SEED + trial."""
+    return scale * np.random.default_rng(GUESS_SEED + trial).standard_normal(n)
+
+
 #: the derivative the smoothness objective integrates, by name (jounce: the control, n)
 SMOOTHNESS_ORDER = {"acceleration": 2, "jerk": 3, "jounce": None}
 

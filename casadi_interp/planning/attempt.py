@@ -17,6 +17,7 @@ from .._util import GRAPH_LOCK
 from ..check import verify
 from ..errors import CodegenError
 from ..motion.trajectory import Trajectory
+from ..nlp import rules
 from ..nlp.problem import Problem
 from ..nlp.spec import ProblemSpec
 from ..results.result import AttemptRecord
@@ -158,7 +159,7 @@ class Case:
 
 
 def rng(i: int) -> np.random.Generator:
-    return np.random.default_rng(1000 + i)
+    return np.random.default_rng(rules.GUESS_SEED + i)
 
 
 

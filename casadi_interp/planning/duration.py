@@ -9,6 +9,7 @@ from typing import Protocol
 
 import numpy as np
 
+from ..nlp import rules
 from ..nlp.spec import ProblemSpec
 from ..results.result import AttemptRecord, PlanResult
 from ..robot.ik import ik_solutions
@@ -83,7 +84,7 @@ def velocity_bound(planner: SearchPlanner, case: Case, T: float) -> float:
     else the nearest IK branch) faster than at its velocity limit all the way [s]."""
     c = Case(case.X0, case.target, T, case.spec, case.via, case.collision, case.paths)
     end, loss, _, _ = planner._stage1(c)
-    q_end = end[0] if loss <= 1e-4 else None
+    q_end = end[0] if loss <= rules.STAGE1_STALLED else None
     if q_end is None:
         sols = ik_solutions(planner.robot, case.target, rng(7), q_ref=case.X0[0])
         q_end = sols[0] if sols else None

@@ -9,6 +9,7 @@ from typing import cast
 
 import numpy as np
 
+from ..nlp import rules
 from ..nlp.spec import ProblemSpec
 from ..results.result import AttemptRecord, PlanResult
 from ..robot.ik import ik_solutions
@@ -151,7 +152,7 @@ def _end_states(planner: SearchPlanner, case: Case, max_duration: float) -> list
     for T in dict.fromkeys((min(STAGE1_T, max_duration), max_duration)):
         c = Case(case.X0, case.target, T, case.spec, (), case.collision, case.paths)
         end, loss, _, _ = planner._stage1(c)
-        if loss <= 1e-4:
+        if loss <= rules.STAGE1_STALLED:
             return [end]
     return []
 

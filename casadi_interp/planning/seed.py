@@ -7,6 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..motion.integrator import taylor_matrices
+from ..nlp.rules import STEER_REG
 from ..robot.ik import ik_solutions
 
 __all__ = ["end_velocity", "goal_velocity", "ik", "steer_controls"]
@@ -68,7 +69,7 @@ def steer_controls(
             rows_h.append(E[r] @ Sx[i])
             rows_w.append(wq)
     G, Hx, W = np.array(rows_g), np.array(rows_h), np.array(rows_w)
-    H = G.T @ (W[:, None] * G) + 1e-12 * np.eye(k)
+    H = G.T @ (W[:, None] * G) + STEER_REG * np.eye(k)
     C, Cx = Su[k], Sx[k]
     K = np.block([[H, C.T], [C, np.zeros((n, n))]])
     U = np.zeros((k, m))

@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 
 from ..motion.trajectory import Trajectory
+from ..nlp import rules
 from ..nlp.spec import ProblemSpec, stage1_spec
 from ..results.result import AttemptRecord
 from ..robot.ik import ik_solutions, nearest_turn
@@ -38,13 +39,14 @@ class Seeders:
             return guesses, 0.0, None, why
         s = case.spec
         end, loss, rep, build_time = self._stage1(case)
-        stage1 = AttemptRecord("stage 1 (eq. 12 at the knots)", rep.status, loss <= 1e-4,
+        stalled = loss > rules.STAGE1_STALLED
+        stage1 = AttemptRecord("stage 1 (eq. 12 at the knots)", rep.status, not stalled,
                                rep.iterations, rep.solve_time, rep.message,
                                stage1_loss=loss, loss_history=rep.loss_history,
                                objective_history=rep.objective_history,
                                violation_history=rep.violation_history,
                                solver=SQP)  # fmt: skip
-        if loss > 1e-4:  # eq. (12) stalled in a local minimum: its end state is no goal
+        if stalled:  # eq. (12) stalled in a local minimum: its end state is no goal
             case.stage1 = ([], 0.0, stage1, f"stage 1 stalled at loss {loss:.2e}")
         else:
             x0 = seed.steer_controls(s.order, s.intervals, case.X0, end, case.T).ravel()
@@ -66,12 +68,12 @@ class Seeders:
         pspec = stage1_spec(s)  # the goals' residuals, limits at the knots; no workspace rows
         target, duration, start = case.target, case.T, case.X0
         # the dense SQP: Gauss–Newton on the residual with an ℓ1-merit line search (31/31
-        # random and Table IV targets reached loss < 1e-12, where CasADi's sqpmethod stalled
+        # random and Table IV targets reached loss < STAGE1_SOLVED, where CasADi's sqpmethod stalled
         # on 1 of 20: benchmarks/bench_sqp.py)
         built = self._build(pspec, solver)
         X0 = np.asarray(start, float)
         p = built.problem.parameters(X0, target, duration, case.via)
-        rep = self._perturbed(built, p, scale=0.1)
+        rep = self._perturbed(built, p, rules.STAGE1_TRIALS, rules.STAGE1_SCALE)
         loss = loss_of(built, rep.x, p)
         end = Trajectory(duration, X0, rep.x.reshape(s.intervals, -1)).knots[-1].copy()
         end[0] = nearest_turn(self.robot, end[0], X0[0])
@@ -103,12 +105,12 @@ class Seeders:
         best: tuple[float, SolveReport] | None = None
         iters, spent = 0, 0.0
         for trial in range(trials):
-            rep = built.backend.solve(scale * rng(trial).standard_normal(built.problem.n_x), p)
+            rep = built.backend.solve(rules.perturbed_guess(trial, built.problem.n_x, scale), p)
             iters, spent = iters + rep.iterations, spent + rep.solve_time
             loss = loss_of(built, rep.x, p)
             if best is None or loss < best[0]:
                 best = (loss, rep)
-            if loss < 1e-12:  # the paper reports 6.27e-12
+            if loss < rules.STAGE1_SOLVED:
                 break
         if best is None:  # pragma: no cover - trials >= 1
             raise ValueError("trials must be >= 1")

@@ -41,7 +41,6 @@ def template(name: str) -> str:
     return (resources.files(__package__) / "templates" / f"{name}.in").read_text()
 
 
-TRIALS, SCALE = 3, 0.1  # Planner.stage1 -> Planner._perturbed(trials=3, scale=0.1)
 
 def _c(v: float) -> str:
     v = float(v)
@@ -143,6 +142,8 @@ def _options(bes) -> list[str]:
     for name in ("TARGET_TOL", "LIMIT_RTOL", "LIMIT_ATOL", "START_TOL", "KNOT_TOL",
                  "ROTATION_TOL"):  # what the check and the input checks accept
         out.append(f"#define {name} {_c(getattr(tolerances, name))}")
+    for name in ("STAGE1_SOLVED", "STAGE1_STALLED", "STEER_REG"):  # stage 1's and the seed's
+        out.append(f"#define {name} {_c(getattr(rules, name))}")
     out.append(f"#define GN_REG {_c(sqp.GN_REG)}")
     if o1.max_elastic or o2.max_elastic:
         raise CodegenError("codegen --planner: sqp option max_elastic is not in the C planner")
@@ -159,14 +160,14 @@ def _data(robot, spec: ProblemSpec, fns, bes) -> str:
     lim, m, n, k = robot.limits, robot.dof, spec.order, spec.intervals
     tmax = lim.tau_max
     x, w = rules.quadrature(n + 1)
-    perturb = [SCALE * np.random.default_rng(1000 + t).standard_normal(k * m)
-               for t in range(TRIALS)]  # the planner's _rng(trial) guesses  # fmt: skip
+    perturb = [rules.perturbed_guess(t, k * m) for t in range(rules.STAGE1_TRIALS)]
     sizes = {nm: max(getattr(f, f"sz_{nm}")() for f in fns) for nm in ("arg", "res", "iw", "w")}
     margin = cast(float, spec.margin)  # a float after ProblemSpec.__post_init__
     lines = [
         f"#define M {m}", f"#define N {n}", f"#define K {k}",
         f"#define CP {spec.constraint_points}", f"#define NDV {max(4, n + 1)}",
-        f"#define NGL {n + 1}", f"#define NTRIALS {TRIALS}", f"#define MARGIN {_c(margin)}",
+        f"#define NGL {n + 1}", f"#define NTRIALS {rules.STAGE1_TRIALS}",
+        f"#define MARGIN {_c(margin)}",
         f"#define FINITE_ACC {int(bool(np.any(np.isfinite(lim.a_max))) and n >= 2)}",
         f"#define FINITE_JERK {int(bool(np.any(np.isfinite(lim.j_max))) and n >= 3)}",
         *(f"#define CI_SZ_{nm.upper()} {v}" for nm, v in sizes.items()),
