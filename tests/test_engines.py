@@ -8,10 +8,14 @@ from the CasADi rows)."""
 
 from __future__ import annotations
 
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 import casadi_interp as ci
+from casadi_interp.check import verify
 
 from .oracles import PinIRB120, numpy_fk
 
@@ -107,3 +111,23 @@ def test_every_engine_plans_every_task_family(irb120, pin, engine, family):
     assert np.all(np.abs(tau) <= lim.tau_max * (1 + tol))
     if kw.get("floor") or kw.get("obstacles"):
         assert min(res.clearance.values()) >= 0.01 - 1e-6, res.clearance
+
+
+def test_sqp_gn_plans_feasible_tight_ur5_moving_starts_one_after_another():
+    """Tight UR5 moving starts (benchmarks/tight_targets.py: an in-class plan exists at the
+    case's duration; both planned by the dense SQP at 0.7 of it) on one sqp-gn planner, in
+    turn: without sqpmethod's elastic mode a linearisation qpOASES called infeasible (its hot
+    start from the previous solve's working set) sent the SQP off (200 iterations, constraint
+    violation 1 -> 33) and the second failed. Each plan passes the independent check."""
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+    import tight_targets
+
+    ur5 = ci.load_robot("ur5")
+    cases = tight_targets.tight_cases(ur5, 4, seed=0)
+    planner = ci.Planner(ur5, solver="sqp-gn")
+    for c in (cases[3], cases[1]):
+        res = planner.plan(c.target, 0.7 * c.duration, start=c.start, raise_on_failure=False)
+        assert res.success, res.message
+        assert {a.solver for a in res.attempts} <= {"sqp", "sqp-gn"}  # stage 1 on the SQP
+        assert verify.check(res.trajectory, ur5, c.target).ok
+        np.testing.assert_allclose(res.trajectory.sample(0.0)[0][:4], c.start, atol=1e-9)

@@ -14,7 +14,8 @@ from casadi_interp.check import verify as _verify
 from casadi_interp.nlp.problem import Problem
 from casadi_interp.nlp.spec import ProblemSpec, stage1_spec
 from casadi_interp.planning import seed
-from casadi_interp.planning.planner import FALLBACK_BUDGET
+from casadi_interp.planning.planner import ENGINE_BUDGET, FALLBACK_BUDGET
+from casadi_interp.solvers import CPU_BUDGET_STATUS
 from casadi_interp.solvers.nlpsol import NlpsolBackend
 
 from .oracles import UR5, PinIRB120, numpy_fk, witnessed_targets
@@ -376,15 +377,35 @@ def test_a_start_at_a_joint_limit_plans():
     assert 0.6 < fast.problem["duration"] < 0.8
 
 
-def test_autos_ipopt_fallbacks_have_a_budget_and_named_engines_none(irb120):
-    """With effort "fast" auto's Ipopt fallbacks carry FALLBACK_BUDGET (Ipopt's CPU cap per
-    solve, no further guess after it): a failing fallback no longer spends 20 s a guess.
-    effort="best" and a named engine keep the engine's own cap."""
+def test_autos_ipopt_fallbacks_and_named_engines_have_a_budget_with_effort_fast(irb120):
+    """With effort "fast" auto's Ipopt fallbacks carry FALLBACK_BUDGET and a named engine's
+    attempts its ENGINE_BUDGET (the CPU cap per solve, no further guess after it): a failing
+    solve no longer spends 20 s a guess. effort="best" keeps the engine's own cap; the dense
+    SQP has none."""
     fast = ci.Planner(irb120).attempts()
     assert {a.budget for a in fast if a.solver == "ipopt"} == {FALLBACK_BUDGET}
     assert {a.budget for a in fast if a.solver != "ipopt"} == {None}
     assert {a.budget for a in ci.Planner(irb120, effort="best").attempts()} == {None}
-    assert {a.budget for a in ci.Planner(irb120, solver="ipopt").attempts()} == {None}
+    for name, b in ENGINE_BUDGET.items():
+        assert {a.budget for a in ci.Planner(irb120, solver=name).attempts()} == {b}
+        assert {a.budget for a in ci.Planner(irb120, solver=name, effort="best").attempts()
+                } == {None}  # fmt: skip
+    assert {a.budget for a in ci.Planner(irb120, solver="sqp").attempts()} == {None}
+
+
+def test_a_failure_the_budget_cut_says_so_and_how_to_lift_it(irb120, monkeypatch):
+    """A named engine's budget spent (here 0 s: sqpmethod stops before its first QP): the
+    plan fails, its attempts say the budget stopped them, the message says how to lift it,
+    and a duration is still suggested (the dense SQP's search)."""
+    monkeypatch.setitem(ENGINE_BUDGET, "sqp-gn", 0.0)
+    res = ci.Planner(irb120, solver="sqp-gn").plan(ci.paper_target(), 2.0,
+                                                    raise_on_failure=False)  # fmt: skip
+    assert not res.success
+    assert any(r.status == CPU_BUDGET_STATUS for r in res.attempts)
+    assert 'CPU budget of effort="fast" cut reach/paper-seeded' in res.message
+    assert 'effort="best"' in res.message
+    with pytest.raises(ci.PlanningError, match="CPU budget"):
+        ci.Planner(irb120, solver="sqp-gn").plan(ci.paper_target(), 2.0)
 
 
 def test_prepare_builds_what_the_sqp_attempts_build_on_first_use(irb120):

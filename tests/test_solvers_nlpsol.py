@@ -1,5 +1,5 @@
 """solvers.nlpsol: Ipopt through casadi.nlpsol on a tiny convex NLP with a closed-form answer,
-and the per-iteration history it records."""
+the per-iteration history it records, and sqpmethod's CPU budget."""
 
 from __future__ import annotations
 
@@ -9,6 +9,10 @@ import casadi as ca
 import numpy as np
 import pytest
 
+import casadi_interp as ci
+from casadi_interp.nlp.problem import Problem
+from casadi_interp.nlp.spec import ProblemSpec
+from casadi_interp.solvers import CPU_BUDGET_STATUS
 from casadi_interp.solvers.nlpsol import NlpsolBackend
 
 # min (x0 − p)² + (x1 − 1)² + x2²  s.t.  x0 + x1 + x2 = 1,  x0 ≤ 1.2; at p = 3 the bound is
@@ -46,3 +50,15 @@ def test_history_records_loss_objective_and_violation_per_iteration():
     assert rep.loss_history[0] == pytest.approx(9.0 + 1.0, rel=1e-6)  # f at the start x = 0
     assert rep.loss_history[-1] == pytest.approx(1.8**2 + 0.6**2 + 0.36, abs=1e-6)
     assert rep.violation_history[0] == pytest.approx(1.0) and rep.violation_history[-1] < 1e-8
+
+
+def test_sqpmethod_stops_at_its_cpu_budget_and_says_so(irb120):
+    """sqp-gn has no CPU cap of its own: the iteration callback stops it once the solve's
+    thread CPU time passes ``max_cpu_time`` (here at once), with Ipopt's status for it."""
+    pr = Problem(irb120, ProblemSpec())
+    p = pr.parameters(np.zeros((4, 6)), ci.paper_target(), 2.0)
+    rep = NlpsolBackend(pr, "sqp-gn", max_cpu_time=0.0).solve(np.full(pr.n_x, 0.1), p)
+    assert rep.status == CPU_BUDGET_STATUS and not rep.solved
+    assert rep.extras["cpu_budget"] == 0.0 and "CPU budget of 0 s" in rep.message
+    ok = NlpsolBackend(pr, "sqp-gn").solve(np.full(pr.n_x, 0.1), p)  # the default: 20 s
+    assert ok.status != CPU_BUDGET_STATUS and ok.extras == {}

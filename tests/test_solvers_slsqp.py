@@ -1,10 +1,11 @@
-"""solvers.slsqp: SciPy SLSQP on the tiny convex NLP with a closed-form answer."""
+"""solvers.slsqp: SciPy SLSQP on the tiny convex NLP with a closed-form answer; its CPU budget."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
+from casadi_interp.solvers import CPU_BUDGET_STATUS
 from casadi_interp.solvers.slsqp import ScipyBackend
 
 from .test_solvers_nlpsol import X_STAR, tiny_problem
@@ -24,3 +25,10 @@ def test_a_problem_without_inequalities_drops_the_empty_constraint_set():
     rep = ScipyBackend(prob).solve(np.zeros(3), np.array([3.0]))
     assert rep.solved
     np.testing.assert_allclose(rep.x, [2.0, 0.0, -1.0], atol=1e-7)
+
+
+def test_slsqp_stops_at_its_cpu_budget_and_says_so():
+    rep = ScipyBackend(tiny_problem(), max_cpu_time=0.0).solve(np.zeros(3), np.array([3.0]))
+    assert rep.status == CPU_BUDGET_STATUS and not rep.solved
+    assert rep.iterations <= 1 and rep.extras["cpu_budget"] == 0.0
+    assert "CPU budget" in rep.message

@@ -39,7 +39,7 @@ class BuildKey:
     verbose: bool
     compiled: bool
     history: bool
-    max_cpu_time: float | None = None  # Ipopt's cap per solve [s] (None: the engine's own)
+    max_cpu_time: float | None = None  # the engine's CPU cap per solve [s] (None: its own)
 
 
 @dataclass(frozen=True)
@@ -61,8 +61,8 @@ def build(robot: Robot, spec: ProblemSpec, solver: str, *, verbose: bool = False
           compiled: bool = False, history: bool = True,
           max_cpu_time: float | None = None) -> Built:  # fmt: skip
     """The built problem and back-end for this structure, built once per process and thread
-    (least recently used evicted beyond ``_BUILT_MAX``); ``max_cpu_time``: Ipopt's cap per
-    solve (nlpsol engines only)."""
+    (least recently used evicted beyond ``_BUILT_MAX``); ``max_cpu_time``: the engine's CPU
+    cap per solve (Ipopt, sqpmethod, SLSQP; the dense SQP has none)."""
     key = (BuildKey(robot.fingerprint, spec, solver, verbose, compiled, history, max_cpu_time),
            threading.get_ident())  # fmt: skip
     extra = {} if max_cpu_time is None else {"max_cpu_time": max_cpu_time}
@@ -112,8 +112,9 @@ class Attempt:
     spec: ProblemSpec
     seed: Seed
     solver: str
-    #: auto's Ipopt fallbacks: Ipopt's cap per solve [s], and no further guess once the
-    #: attempt has spent it (None: the engine's own cap, every guess)
+    #: with effort "fast", auto's Ipopt fallbacks and a named engine's attempts: the engine's
+    #: CPU cap per solve [s], and no further guess once the attempt has spent it (None: the
+    #: engine's own cap, every guess)
     budget: float | None = None
 
 
@@ -220,6 +221,20 @@ def record(cand: Candidate, spent: float) -> AttemptRecord:
         objective_history=rep.objective_history,
         violation_history=rep.violation_history,
         solver=cand.attempt.solver)  # fmt: skip
+
+
+#: what a failed attempt's message says when its CPU budget stopped it (outcome.py looks for it)
+BUDGET_NOTE = "CPU budget"
+
+
+def budget_note(message: str, budget: float, capped: int, tried: int, guesses: int) -> str:
+    """``message`` and what the attempt's budget (effort "fast") cut: solves stopped at it,
+    guesses not tried once it was spent."""
+    cut = [f"{capped} solve(s) stopped at it"] if capped else []
+    if tried < guesses:
+        cut.append(f"{guesses - tried} of {guesses} guesses not tried")
+    return (f"{message}; {BUDGET_NOTE} of {budget:g} s per solve and attempt (effort=\"fast\"):"
+            f" {', '.join(cut)}")
 
 
 def errors(chk: verify.Check) -> dict[str, float]:

@@ -15,6 +15,7 @@ import numpy as np
 from ..nlp.spec import ProblemSpec
 from ..results.result import AttemptRecord
 from ..robot.ik import nearest_turn
+from ..solvers import CPU_BUDGET_STATUS
 from . import seed
 from .attempt import (
     AUTO,
@@ -24,6 +25,7 @@ from .attempt import (
     Candidate,
     Case,
     Seed,
+    budget_note,
     candidate,
     compiled_candidate,
     record,
@@ -52,7 +54,7 @@ class AttemptLoop(Seeders):
         built = self._build(attempt.spec, attempt.solver, budget=attempt.budget)
         p = case.params(built)
         best: Candidate | None = None
-        iters, spent = 0, 0.0
+        iters, spent, capped, tried = 0, 0.0, 0, 0
         starts: list[np.ndarray | None] = [*guesses] if guesses else [None]  # None: perturbed
         for x0 in starts:
             if x0 is None:
@@ -60,17 +62,22 @@ class AttemptLoop(Seeders):
             else:
                 rep = built.backend.solve(x0, p)
             iters, spent = iters + rep.iterations, spent + rep.solve_time
+            tried += 1
+            capped += rep.status == CPU_BUDGET_STATUS
             cand = candidate(self.robot, built, attempt, case, p, rep)
             if best is None or cand.score > best.score:
                 best = cand
             if cand.check.ok and self.effort == "fast":
                 break
             if attempt.budget is not None and spent >= attempt.budget:
-                break  # auto's fallback: its budget spent, the other guesses not tried
+                break  # its budget spent: the other guesses not tried
         if best is None:  # pragma: no cover - at least one guess is run
             raise ValueError("no guess")
-        return dataclasses.replace(best, report=with_report(best.report, iterations=iters,
-                                                      solve_time=spent))  # fmt: skip
+        rep = with_report(best.report, iterations=iters, solve_time=spent)
+        if attempt.budget is not None and not best.check.ok and (capped or tried < len(starts)):
+            rep = with_report(rep, message=budget_note(rep.message, attempt.budget, capped,
+                                                       tried, len(starts)))  # fmt: skip
+        return dataclasses.replace(best, report=rep)
 
     def _untwist(self, case: Case, best: Candidate) -> Candidate | None:
         """Where the plan ends a joint a whole turn away from an equivalent angle within limits

@@ -40,7 +40,10 @@ def feasible(planner: SearchPlanner, case: Case, duration: float,
     c = Case(case.X0, case.target, float(duration), case.spec, case.via, case.collision, case.paths)
     attempts = planner.attempts(c.spec)
     first = attempts[0].solver
-    quick = tuple(dataclasses.replace(a, solver=engine or first) for a in attempts
+    # a budget is the attempt's engine's: another engine (the dense SQP) runs without one
+    quick = tuple(dataclasses.replace(a, solver=engine or first,
+                                      budget=a.budget if (engine or first) == a.solver else None)
+                  for a in attempts
                   if a.seed in (Seed.PAPER, Seed.PREVIOUS) and a.solver == first)  # fmt: skip
     best, _, _ = planner._attempt_all(c, quick)
     return best if best is not None and best.check.ok else None

@@ -18,7 +18,7 @@ from ..results.result import AttemptRecord, LazyMapping, PlanResult
 from ..robot.ik import ik_solutions
 from ..robot.model import Robot
 from ..task.path_rows import pinned
-from .attempt import SQP, Candidate, Case, errors, rng
+from .attempt import BUDGET_NOTE, SQP, Candidate, Case, errors, rng
 from .diagnose import Diagnosis, diagnose, evidence, explain, failure_status
 
 
@@ -105,6 +105,10 @@ def make_result(planner: ResultPlanner, case: Case, best: Candidate | None,
                           extras={**res.extras, "goal_collision": end})
     if not ok:
         cls, msg = explain(res, diag)
+        cut = [r.name for r in records if BUDGET_NOTE in r.message]
+        if cut:  # say so: the budget may have stopped a solve that was still going somewhere
+            msg += (f" The CPU budget of effort=\"fast\" cut {', '.join(cut)} (see"
+                    " .attempts): effort=\"best\" runs every guess to the engine's own cap.")
         # the diagnosis estimates from the joint limits alone: with a path constraint broken
         # only a duration the search planned (paths included) is worth suggesting
         path = any(isinstance(v, PathViolation) for v in res.violations)

@@ -55,6 +55,15 @@ from .progress import reporting
 EFFORTS = ("fast", "best")
 #: auto's Ipopt fallbacks with effort "fast": Ipopt's CPU cap per solve and per attempt [s]
 FALLBACK_BUDGET = 3.0
+#: a named engine's attempts with effort "fast": its CPU cap per solve, and no further guess
+#: once an attempt has spent it [s] (effort "best": the engines' own cap, 20 s, every guess).
+#: From bench_named_engines.py --solves (irb120, ur5, panda; tight moving starts at 1.0, 0.85
+#: and 0.7 T, witnessed targets; ~75 planned solves per engine, wall time on a loaded 2-core
+#: VM): the slowest single solve that planned took ipopt 1.0 s, ipopt-lbfgs 8.4 s, sqp-gn
+#: 1.4 s, slsqp 23.7 s (under the 20 s CPU cap), where failing solves ran up to their cap
+#: (ipopt and ipopt-lbfgs 20 s, a UR5 tight start at 0.7 T: 17-28 s to fail). The dense SQP
+#: needs none.
+ENGINE_BUDGET = {"ipopt": FALLBACK_BUDGET, "ipopt-lbfgs": 10.0, "sqp-gn": 5.0, "slsqp": 20.0}
 
 
 # ---- the planner --------------------------------------------------------------------------------
@@ -65,10 +74,11 @@ class Planner(AttemptLoop):
     Options (defaults in :class:`ProblemSpec`): ``order`` n (control = q^(n)), ``intervals``
     k ≥ n, ``formulation`` "reach" or "paper", ``constraint_points`` per interval besides the
     knots, ``smoothness``; ``solver`` ("auto" or one of ``list_solvers()``), ``effort``
-    ("fast": the first plan that passes the dense check; "best": every attempt, the lowest
-    objective that passes), ``codegen`` (nonlinear functions as compiled C), ``history``
-    (record Ipopt's loss per iteration: a Python callback per iterate; the SQP always records
-    it), ``verbose`` (solver logs)."""
+    ("fast": the first plan that passes the dense check, a named engine's and auto's Ipopt
+    fallbacks' solves under a CPU budget; "best": every attempt, the lowest objective that
+    passes, each solve up to the engine's own 20 s), ``codegen`` (nonlinear functions as
+    compiled C), ``history`` (record Ipopt's loss per iteration: a Python callback per
+    iterate; the SQP always records it), ``verbose`` (solver logs)."""
 
     def __init__(self, robot: Robot, *, order: int = ProblemSpec.order,
                  intervals: int | None = None,
@@ -122,8 +132,10 @@ class Planner(AttemptLoop):
         (default: the planner's). Every engine takes every task: the NLP is one."""
         s = spec or self.spec
         primary = SQP if self.solver == AUTO else self.solver
+        own = (ENGINE_BUDGET.get(primary) if self.solver != AUTO and self.effort == "fast"
+               else None)  # fmt: skip
         if s.formulation == "paper":
-            return (Attempt("paper", s, Seed.PERTURBED, primary),)
+            return (Attempt("paper", s, Seed.PERTURBED, primary, own),)
         if self.solver == AUTO and s.smoothness == "torque":
             primary = "ipopt"  # not a quadratic objective: the dense SQP does not take it
         # distances and paths move faster between points than joint limits do: they get 16
@@ -131,9 +143,9 @@ class Planner(AttemptLoop):
         dense_min = 16 if task is not None and (task.collision or task.paths) else 8
         dense = dataclasses.replace(s, constraint_points=max(3 * s.constraint_points, dense_min))
         fallback = self.solver == AUTO and primary != "ipopt"
-        out = [Attempt("reach/paper-seeded", s, Seed.PAPER, primary),
-               Attempt("reach/dense", dense, Seed.PREVIOUS, primary),
-               Attempt("reach/ik-seeded", dense, Seed.IK, primary)]  # fmt: skip
+        out = [Attempt("reach/paper-seeded", s, Seed.PAPER, primary, own),
+               Attempt("reach/dense", dense, Seed.PREVIOUS, primary, own),
+               Attempt("reach/ik-seeded", dense, Seed.IK, primary, own)]  # fmt: skip
         if fallback:  # Ipopt last: where the SQP failed from stage 1, the IK-seeded SQP
             # usually plans in an iteration or two, and Ipopt's failed fallback cost ~1 s first
             # (bench_targets.py: the slowest witnessed UR5 target 1084 -> 175 ms)

@@ -10,12 +10,13 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from ..errors import CodegenError, SolverError
-from .base import Backend, SolveReport
+from .base import CPU_BUDGET_STATUS, Backend, SolveReport
 from .nlpsol import NlpsolBackend
 from .slsqp import ScipyBackend
 from .sqp import SqpBackend
 
-__all__ = ["Backend", "SolveReport", "SOLVERS", "check_solver", "list_solvers", "make_backend"]
+__all__ = ["CPU_BUDGET_STATUS", "Backend", "SolveReport", "SOLVERS", "check_solver",
+           "list_solvers", "make_backend"]
 
 
 @dataclass(frozen=True)

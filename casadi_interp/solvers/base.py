@@ -9,6 +9,15 @@ import numpy as np
 
 from .._util import readonly
 
+#: the status of a solve stopped at its CPU budget (a back-end's ``max_cpu_time``): Ipopt's own
+#: word for it, used by every engine; its report's ``extras["cpu_budget"]`` holds the budget [s]
+CPU_BUDGET_STATUS = "Maximum_CpuTime_Exceeded"
+
+
+def budget_message(seconds: float) -> str:
+    """The message of a solve stopped at its CPU budget."""
+    return f"{CPU_BUDGET_STATUS}: stopped at its CPU budget of {seconds:g} s per solve"
+
 
 @dataclass(frozen=True)
 class SolveReport:

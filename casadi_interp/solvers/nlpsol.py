@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 import io
 import logging
+import math
 import time
 from pathlib import Path
 
@@ -14,7 +15,7 @@ import numpy as np
 from ..compiled.build import compiled_library
 from ..errors import CodegenError
 from ..nlp.hessian import gn_hessian
-from .base import SolveReport
+from .base import CPU_BUDGET_STATUS, SolveReport, budget_message
 
 log = logging.getLogger(__name__)
 
@@ -31,20 +32,25 @@ def _quiet_stdout(active: bool):
 
 class _Recorder(ca.Callback):
     """nlpsol iteration callback: per iterate the paper's loss (eq. 12), the NLP's objective
-    and its largest constraint violation. Costs ~0.25 ms per iteration, so only with history."""
+    and its largest constraint violation (with ``history``: ~0.25 ms per iteration), and, for
+    sqpmethod (no CPU cap of its own), the stop once the solve's CPU budget is spent."""
 
-    def __init__(self, problem, loss_fn: ca.Function):
+    def __init__(self, problem, loss_fn: ca.Function, history: bool = True):
         ca.Callback.__init__(self)
-        self.problem, self.loss_fn, self.p = problem, loss_fn, None
+        self.problem, self.loss_fn, self.p, self.history = problem, loss_fn, None, history
         self.loss: list[float] = []
         self.objective: list[float] = []
         self.violation: list[float] = []
         self.nx, self.ng, self.np = problem.n_x, problem.lbg.size, problem.n_p
+        self.deadline = math.inf  # thread CPU time [s] past which the solve stops
+        self.over = False  # the last solve was stopped at its budget
         self.construct("recorder", {})
 
-    def reset(self, p) -> None:
+    def reset(self, p, cpu_budget: float | None = None) -> None:
         self.p, self.loss, self.objective, self.violation = p, [], [], []
         self.lbg, self.ubg = self.problem.bounds(p)
+        self.deadline = math.inf if cpu_budget is None else time.thread_time() + cpu_budget
+        self.over = False
 
     def get_n_in(self):
         return ca.nlpsol_n_out()
@@ -65,29 +71,39 @@ class _Recorder(ca.Callback):
         return ca.Sparsity.dense(size, 1)
 
     def eval(self, arg):
-        if self.p is not None:
+        if self.history and self.p is not None:
             self.loss.append(float(self.loss_fn(arg[0], self.p)))
             self.objective.append(float(arg[1]))
             g = np.asarray(arg[2]).ravel()
             lb, ub = self.lbg, self.ubg
             viol = np.maximum(np.maximum(lb - g, g - ub), 0.0) if g.size else np.zeros(1)
             self.violation.append(float(viol.max()))
+        if time.thread_time() > self.deadline:
+            self.over = True
+            return [1]
         return [0]
 
 
 class NlpsolBackend:
     """Ipopt / sqpmethod through ``casadi.nlpsol`` on the problem's expressions (expanded to SX),
-    or, with ``compiled=True``, on the NLP and its derivatives compiled to C (compiled.build)."""
+    or, with ``compiled=True``, on the NLP and its derivatives compiled to C (compiled.build).
+
+    ``max_cpu_time``: the CPU seconds one solve may take (Ipopt's own option; for sqpmethod
+    the iteration callback's stop, by this thread's CPU time); a solve stopped there reports
+    :data:`CPU_BUDGET_STATUS`."""
 
     def __init__(self, problem, name: str, *, verbose: bool = False, max_iter: int = 200,
                  max_cpu_time: float = 20.0, compiled: bool = False,
                  history: bool = False, hessian: str = "exact"):  # fmt: skip
         t0 = time.perf_counter()
         self.problem, self.name, self.compiled = problem, name, compiled
+        self.max_cpu_time = max_cpu_time
         self.library: Path | None = compiled_library(problem, name) if compiled else None
         self.loss_fn = (ca.external("ci_loss", str(self.library)) if self.library
                         else problem.loss_fn)  # fmt: skip
-        self.recorder = _Recorder(problem, self.loss_fn) if history else None
+        sqp = not name.startswith("ipopt")
+        self.recorder = (_Recorder(problem, self.loss_fn, history) if history or sqp
+                         else None)  # fmt: skip
         common: dict = {"print_time": False}
         if not compiled:
             common["expand"] = True
@@ -107,6 +123,13 @@ class NlpsolBackend:
             opts = {**common, "qpsol": "qpoases", "max_iter": max_iter,
                     "print_header": verbose, "print_iteration": verbose, "print_status": verbose,
                     "hess_lag": self._gn_hessian(),
+                    # where qpOASES calls a linearisation infeasible (often only its hot start
+                    # from the last working set, so it depended on the solves before), solve
+                    # the ℓ1-relaxed QP instead of taking its unfinished step: without it, from
+                    # a tight UR5 moving start the SQP diverged (inf_pr 1 -> 33 in 200
+                    # iterations) where a fresh build planned, and failed 5 of 36 feasible
+                    # plans of bench_named_engines.py (2 of 36 with it)
+                    "elastic_mode": True,
                     # every bound starts inactive (qpOASES' default is "lower"): from a
                     # stage-1 guess with via-points the first QP's TQ factorisation divided by
                     # zero and sqpmethod stopped after one iteration (via position and via q)
@@ -135,8 +158,9 @@ class NlpsolBackend:
 
     def solve(self, x0: np.ndarray, p: np.ndarray) -> SolveReport:
         t0 = time.perf_counter()
+        sqp = not self.name.startswith("ipopt")
         if self.recorder is not None:
-            self.recorder.reset(p)
+            self.recorder.reset(p, self.max_cpu_time if sqp else None)
         try:
             with _quiet_stdout(self.quiet):
                 lbg, ubg = self.problem.bounds(p)
@@ -149,11 +173,16 @@ class NlpsolBackend:
         st = self.solver.stats()
         rec = self.recorder
         status = str(st.get("return_status", ""))
+        if rec is not None and rec.over:
+            status = CPU_BUDGET_STATUS  # sqpmethod's "User_Requested_Stop": the budget's
+        over = status == CPU_BUDGET_STATUS
         return SolveReport(
-            x=np.asarray(sol["x"]).ravel(), status=status, solved=bool(st.get("success", False)),
+            x=np.asarray(sol["x"]).ravel(), status=status,
+            solved=bool(st.get("success", False)) and not over,
             iterations=int(st.get("iter_count", 0)), solve_time=time.perf_counter() - t0,
-            message=status,
+            message=budget_message(self.max_cpu_time) if over else status,
             loss_history=tuple(rec.loss) if rec else (),
             objective_history=tuple(rec.objective) if rec else (),
             violation_history=tuple(rec.violation) if rec else (),
+            extras={"cpu_budget": self.max_cpu_time} if over else {},
         )

@@ -8,14 +8,18 @@ import casadi as ca
 import numpy as np
 
 from ..errors import SolverError
-from .base import SolveReport
+from .base import CPU_BUDGET_STATUS, SolveReport, budget_message
 
 
 class ScipyBackend:
-    """SciPy SLSQP with CasADi's exact first derivatives (SciPy is the ``bench`` extra)."""
+    """SciPy SLSQP with CasADi's exact first derivatives (SciPy is the ``bench`` extra).
+
+    ``max_cpu_time``: the CPU seconds (this thread's) one solve may take, checked after each
+    iteration; a solve stopped there reports :data:`CPU_BUDGET_STATUS`."""
 
     def __init__(self, problem, name: str = "slsqp", *, verbose: bool = False,
-                 max_iter: int = 500, history: bool = True):  # fmt: skip
+                 max_iter: int = 500, history: bool = True,
+                 max_cpu_time: float = 20.0):  # fmt: skip
         try:
             from scipy.optimize import minimize  # optional: only this back-end needs SciPy
         except ImportError as e:
@@ -26,7 +30,7 @@ class ScipyBackend:
         t0 = time.perf_counter()
         self._minimize = minimize
         self.name, self.problem, self.verbose, self.max_iter = name, problem, verbose, max_iter
-        self.history = history
+        self.history, self.max_cpu_time = history, max_cpu_time
         x, p, f, g = (problem.nlp[k] for k in ("x", "p", "f", "g"))
         self.fg = ca.Function("fg", [x, p], [f, ca.gradient(f, x)]).expand()
         self.gj = ca.Function("gj", [x, p], [g, ca.jacobian(g, x)]).expand()
@@ -66,14 +70,23 @@ class ScipyBackend:
         ]  # fmt: skip
         cons = [c for c, idx in zip(cons, (self.eq, np.r_[self.lo, self.hi])) if idx.size]
 
+        deadline = time.thread_time() + self.max_cpu_time
+        over = []
+
         def cb(xk):
             if self.history:
                 hist.append(float(self.problem.loss_fn(xk, p)))
+            if time.thread_time() > deadline:
+                over.append(True)
+                raise StopIteration  # SciPy ends the solve and returns this iterate
 
         res = self._minimize(fun, np.asarray(x0, float), jac=True, method="SLSQP",
                              constraints=cons, callback=cb,
                              options={"maxiter": self.max_iter, "ftol": 1e-14,
                                       "disp": self.verbose})  # fmt: skip
-        return SolveReport(x=res.x, status=str(res.message), solved=bool(res.success),
+        status = CPU_BUDGET_STATUS if over else str(res.message)
+        return SolveReport(x=res.x, status=status, solved=bool(res.success) and not over,
                            iterations=int(res.nit), solve_time=time.perf_counter() - t0,
-                           message=str(res.message), loss_history=tuple(hist))  # fmt: skip
+                           message=budget_message(self.max_cpu_time) if over
+                           else str(res.message), loss_history=tuple(hist),
+                           extras={"cpu_budget": self.max_cpu_time} if over else {})  # fmt: skip
