@@ -135,14 +135,21 @@ def _fake_candidate(robot, built, attempt, case, p, rep):
     return Candidate(attempt, rep, None, check, 1.0, 1.0)  # type: ignore[arg-type]
 
 
-@pytest.mark.parametrize("budget, solves", [(3.0, 2), (None, 4)])
-def test_a_budgeted_attempt_stops_trying_guesses_once_it_is_spent(monkeypatch, budget, solves):
-    """auto's Ipopt fallbacks (Attempt.budget): the budget reaches the build (Ipopt's CPU cap)
-    and no guess starts after the attempt has spent it; without one every guess runs."""
+@pytest.mark.parametrize("budget, spend_once, solves",
+                         [(3.0, True, 2), (None, True, 4), (3.0, False, 4)])  # fmt: skip
+def test_a_budgeted_attempt_stops_trying_guesses_once_it_is_spent(monkeypatch, budget,
+                                                                  spend_once, solves):  # fmt: skip
+    """auto's Ipopt fallbacks (Attempt.budget, spend_once): the budget reaches the build (the
+    engine's CPU cap) and no guess starts after the attempt has spent it; without one every
+    guess runs; a named engine's attempt (spend_once False) caps each solve and tries every
+    guess, and its message says what the budget cut (here: nothing of the guesses)."""
     monkeypatch.setattr(attempt_loop, "candidate", _fake_candidate)
     case = SimpleNamespace(spec=SPEC, params=lambda built: np.zeros(1))
     loop = Timed()
-    att = Attempt("reach/ik-seeded/ipopt", SPEC, Seed.IK, "ipopt", budget)
+    att = Attempt("reach/ik-seeded/ipopt", SPEC, Seed.IK, "ipopt", budget, spend_once)
     cand = loop._run(att, case, [np.zeros(1)] * 4)
     assert loop.solves == solves and loop.budgets == [budget]
     assert cand.report.solve_time == 2.0 * solves and cand.report.iterations == 5 * solves
+    if budget is not None:
+        assert "CPU budget of 3 s" in cand.report.message
+        assert ("2 of 4 guesses not tried" in cand.report.message) == spend_once

@@ -378,16 +378,18 @@ def test_a_start_at_a_joint_limit_plans():
 
 
 def test_autos_ipopt_fallbacks_and_named_engines_have_a_budget_with_effort_fast(irb120):
-    """With effort "fast" auto's Ipopt fallbacks carry FALLBACK_BUDGET and a named engine's
-    attempts its ENGINE_BUDGET (the CPU cap per solve, no further guess after it): a failing
-    solve no longer spends 20 s a guess. effort="best" keeps the engine's own cap; the dense
-    SQP has none."""
+    """With effort "fast" auto's Ipopt fallbacks carry FALLBACK_BUDGET (the CPU cap per solve,
+    no further guess after it) and a named engine's attempts its ENGINE_BUDGET (the cap per
+    solve; every guess): a failing solve no longer spends 20 s a guess. effort="best" keeps
+    the engine's own cap; the dense SQP has none."""
     fast = ci.Planner(irb120).attempts()
     assert {a.budget for a in fast if a.solver == "ipopt"} == {FALLBACK_BUDGET}
     assert {a.budget for a in fast if a.solver != "ipopt"} == {None}
     assert {a.budget for a in ci.Planner(irb120, effort="best").attempts()} == {None}
+    assert {a.spend_once for a in fast if a.solver == "ipopt"} == {True}
     for name, b in ENGINE_BUDGET.items():
-        assert {a.budget for a in ci.Planner(irb120, solver=name).attempts()} == {b}
+        named = ci.Planner(irb120, solver=name).attempts()
+        assert {a.budget for a in named} == {b} and {a.spend_once for a in named} == {False}
         assert {a.budget for a in ci.Planner(irb120, solver=name, effort="best").attempts()
                 } == {None}  # fmt: skip
     assert {a.budget for a in ci.Planner(irb120, solver="sqp").attempts()} == {None}

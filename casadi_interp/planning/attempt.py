@@ -113,9 +113,11 @@ class Attempt:
     seed: Seed
     solver: str
     #: with effort "fast", auto's Ipopt fallbacks and a named engine's attempts: the engine's
-    #: CPU cap per solve [s], and no further guess once the attempt has spent it (None: the
-    #: engine's own cap, every guess)
+    #: CPU cap per solve [s] (None: the engine's own)
     budget: float | None = None
+    #: auto's fallbacks: no further guess once the attempt has spent ``budget`` (a named
+    #: engine tries every guess: its later IK branches plan where the first fails)
+    spend_once: bool = False
 
 
 @dataclass(frozen=True)
@@ -227,13 +229,14 @@ def record(cand: Candidate, spent: float) -> AttemptRecord:
 BUDGET_NOTE = "CPU budget"
 
 
-def budget_note(message: str, budget: float, capped: int, tried: int, guesses: int) -> str:
+def budget_note(message: str, attempt: Attempt, capped: int, tried: int, guesses: int) -> str:
     """``message`` and what the attempt's budget (effort "fast") cut: solves stopped at it,
     guesses not tried once it was spent."""
     cut = [f"{capped} solve(s) stopped at it"] if capped else []
     if tried < guesses:
         cut.append(f"{guesses - tried} of {guesses} guesses not tried")
-    return (f"{message}; {BUDGET_NOTE} of {budget:g} s per solve and attempt (effort=\"fast\"):"
+    per = "per solve and attempt" if attempt.spend_once else "per solve"
+    return (f"{message}; {BUDGET_NOTE} of {attempt.budget:g} s {per} (effort=\"fast\"):"
             f" {', '.join(cut)}")
 
 

@@ -69,14 +69,14 @@ class AttemptLoop(Seeders):
                 best = cand
             if cand.check.ok and self.effort == "fast":
                 break
-            if attempt.budget is not None and spent >= attempt.budget:
-                break  # its budget spent: the other guesses not tried
+            if attempt.spend_once and attempt.budget is not None and spent >= attempt.budget:
+                break  # auto's fallback: its budget spent, the other guesses not tried
         if best is None:  # pragma: no cover - at least one guess is run
             raise ValueError("no guess")
         rep = with_report(best.report, iterations=iters, solve_time=spent)
         if attempt.budget is not None and not best.check.ok and (capped or tried < len(starts)):
-            rep = with_report(rep, message=budget_note(rep.message, attempt.budget, capped,
-                                                       tried, len(starts)))  # fmt: skip
+            rep = with_report(rep, message=budget_note(rep.message, attempt, capped, tried,
+                                                       len(starts)))  # fmt: skip
         return dataclasses.replace(best, report=rep)
 
     def _untwist(self, case: Case, best: Candidate) -> Candidate | None:

@@ -55,13 +55,13 @@ from .progress import reporting
 EFFORTS = ("fast", "best")
 #: auto's Ipopt fallbacks with effort "fast": Ipopt's CPU cap per solve and per attempt [s]
 FALLBACK_BUDGET = 3.0
-#: a named engine's attempts with effort "fast": its CPU cap per solve, and no further guess
-#: once an attempt has spent it [s] (effort "best": the engines' own cap, 20 s, every guess).
-#: From bench_named_engines.py --solves (irb120, ur5, panda; tight moving starts at 1.0, 0.85
-#: and 0.7 T, witnessed targets; ~75 planned solves per engine, wall time on a loaded 2-core
-#: VM): the slowest single solve that planned took ipopt 1.0 s, ipopt-lbfgs 8.4 s, sqp-gn
-#: 1.4 s, slsqp 23.7 s (under the 20 s CPU cap), where failing solves ran up to their cap
-#: (ipopt and ipopt-lbfgs 20 s, a UR5 tight start at 0.7 T: 17-28 s to fail). The dense SQP
+#: a named engine's attempts with effort "fast": its CPU cap per solve [s]; every guess is
+#: still tried (a UR5 tight start at 0.7 T plans on Ipopt from its second IK branch after the
+#: first failed); effort "best": the engines' own cap, 20 s. From bench_named_engines.py
+#: --solves (irb120, ur5, panda; tight moving starts at 1.0, 0.85 and 0.7 T, witnessed
+#: targets; ~100 planned solves per engine, wall time on a loaded 2-core VM): the slowest
+#: single solve that planned took ipopt 1.0 s, ipopt-lbfgs 8.4 s, sqp-gn 1.4 s, slsqp 23.7 s
+#: (under the 20 s CPU cap), where failing Ipopt solves ran to the 20 s cap. The dense SQP
 #: needs none.
 ENGINE_BUDGET = {"ipopt": FALLBACK_BUDGET, "ipopt-lbfgs": 10.0, "sqp-gn": 5.0, "slsqp": 20.0}
 
@@ -153,8 +153,8 @@ class Planner(AttemptLoop):
             # "infeasible" spent up to 20 s a guess (a UR5 tight moving start at 0.7 T: 18 s
             # over three IK branches), where the fallbacks that plan took ~1 s
             b = FALLBACK_BUDGET if self.effort == "fast" else None
-            out += [Attempt("reach/paper-seeded/ipopt", s, Seed.PAPER, "ipopt", b),
-                    Attempt("reach/ik-seeded/ipopt", dense, Seed.IK, "ipopt", b)]  # fmt: skip
+            out += [Attempt("reach/paper-seeded/ipopt", s, Seed.PAPER, "ipopt", b, True),
+                    Attempt("reach/ik-seeded/ipopt", dense, Seed.IK, "ipopt", b, True)]  # fmt: skip
         return tuple(out)
 
     def plan(self, target: Target | JointTarget, duration: float | str = 2.0, *, q0=None,

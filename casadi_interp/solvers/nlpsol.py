@@ -32,8 +32,8 @@ def _quiet_stdout(active: bool):
 
 class _Recorder(ca.Callback):
     """nlpsol iteration callback: per iterate the paper's loss (eq. 12), the NLP's objective
-    and its largest constraint violation (with ``history``: ~0.25 ms per iteration), and, for
-    sqpmethod (no CPU cap of its own), the stop once the solve's CPU budget is spent."""
+    and its largest constraint violation (with ``history``: ~0.25 ms per iteration), and the
+    stop once the solve's CPU budget is spent."""
 
     def __init__(self, problem, loss_fn: ca.Function, history: bool = True):
         ca.Callback.__init__(self)
@@ -88,9 +88,9 @@ class NlpsolBackend:
     """Ipopt / sqpmethod through ``casadi.nlpsol`` on the problem's expressions (expanded to SX),
     or, with ``compiled=True``, on the NLP and its derivatives compiled to C (compiled.build).
 
-    ``max_cpu_time``: the CPU seconds one solve may take (Ipopt's own option; for sqpmethod
-    the iteration callback's stop, by this thread's CPU time); a solve stopped there reports
-    :data:`CPU_BUDGET_STATUS`."""
+    ``max_cpu_time``: the CPU seconds one solve may take (this thread's, checked by the
+    iteration callback at every iterate, Ipopt's restoration phase's too; Ipopt's own option
+    as well); a solve stopped there reports :data:`CPU_BUDGET_STATUS`."""
 
     def __init__(self, problem, name: str, *, verbose: bool = False, max_iter: int = 200,
                  max_cpu_time: float = 20.0, compiled: bool = False,
@@ -101,14 +101,13 @@ class NlpsolBackend:
         self.library: Path | None = compiled_library(problem, name) if compiled else None
         self.loss_fn = (ca.external("ci_loss", str(self.library)) if self.library
                         else problem.loss_fn)  # fmt: skip
-        sqp = not name.startswith("ipopt")
-        self.recorder = (_Recorder(problem, self.loss_fn, history) if history or sqp
-                         else None)  # fmt: skip
+        # always there: the CPU budget's stop (Ipopt's own max_cpu_time let a UR5 solve in
+        # restoration run 10 s of wall time past a 3 s cap, an IRB-120 one 20 s)
+        self.recorder: _Recorder = _Recorder(problem, self.loss_fn, history)
         common: dict = {"print_time": False}
         if not compiled:
             common["expand"] = True
-        if self.recorder is not None:
-            common["iteration_callback"] = self.recorder
+        common["iteration_callback"] = self.recorder
         if name.startswith("ipopt"):
             ip = {"print_level": 5 if verbose else 0, "sb": "yes", "tol": 1e-10,
                   "constr_viol_tol": 1e-10, "max_iter": max_iter, "max_cpu_time": max_cpu_time,
@@ -127,8 +126,8 @@ class NlpsolBackend:
                     # from the last working set, so it depended on the solves before), solve
                     # the ℓ1-relaxed QP instead of taking its unfinished step: without it, from
                     # a tight UR5 moving start the SQP diverged (inf_pr 1 -> 33 in 200
-                    # iterations) where a fresh build planned, and failed 5 of 36 feasible
-                    # plans of bench_named_engines.py (2 of 36 with it)
+                    # iterations) where a fresh build planned; of the 23 plans of
+                    # bench_named_engines.py the dense SQP planned, it failed 5 (1 with it)
                     "elastic_mode": True,
                     # every bound starts inactive (qpOASES' default is "lower"): from a
                     # stage-1 guess with via-points the first QP's TQ factorisation divided by
@@ -158,9 +157,7 @@ class NlpsolBackend:
 
     def solve(self, x0: np.ndarray, p: np.ndarray) -> SolveReport:
         t0 = time.perf_counter()
-        sqp = not self.name.startswith("ipopt")
-        if self.recorder is not None:
-            self.recorder.reset(p, self.max_cpu_time if sqp else None)
+        self.recorder.reset(p, self.max_cpu_time)
         try:
             with _quiet_stdout(self.quiet):
                 lbg, ubg = self.problem.bounds(p)
@@ -173,16 +170,15 @@ class NlpsolBackend:
         st = self.solver.stats()
         rec = self.recorder
         status = str(st.get("return_status", ""))
-        if rec is not None and rec.over:
-            status = CPU_BUDGET_STATUS  # sqpmethod's "User_Requested_Stop": the budget's
+        if rec.over:
+            status = CPU_BUDGET_STATUS  # "User_Requested_Stop": the budget's
         over = status == CPU_BUDGET_STATUS
         return SolveReport(
             x=np.asarray(sol["x"]).ravel(), status=status,
             solved=bool(st.get("success", False)) and not over,
             iterations=int(st.get("iter_count", 0)), solve_time=time.perf_counter() - t0,
             message=budget_message(self.max_cpu_time) if over else status,
-            loss_history=tuple(rec.loss) if rec else (),
-            objective_history=tuple(rec.objective) if rec else (),
-            violation_history=tuple(rec.violation) if rec else (),
+            loss_history=tuple(rec.loss), objective_history=tuple(rec.objective),
+            violation_history=tuple(rec.violation),
             extras={"cpu_budget": self.max_cpu_time} if over else {},
         )
