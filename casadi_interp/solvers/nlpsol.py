@@ -101,8 +101,8 @@ class NlpsolBackend:
         self.library: Path | None = compiled_library(problem, name) if compiled else None
         self.loss_fn = (ca.external("ci_loss", str(self.library)) if self.library
                         else problem.loss_fn)  # fmt: skip
-        # always there: the CPU budget's stop (Ipopt's own max_cpu_time let a UR5 solve in
-        # restoration run 10 s of wall time past a 3 s cap, an IRB-120 one 20 s)
+        # always there: the CPU budget's stop (with Ipopt's own max_cpu_time alone one IRB-120
+        # tight-start solve ran 23 s of wall time at a 3 s cap on a loaded VM; 3-10 s so)
         self.recorder: _Recorder = _Recorder(problem, self.loss_fn, history)
         common: dict = {"print_time": False}
         if not compiled:
