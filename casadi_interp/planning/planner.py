@@ -61,9 +61,11 @@ FALLBACK_BUDGET = 3.0
 #: --solves (irb120, ur5, panda; tight moving starts at 1.0, 0.85 and 0.7 T, witnessed
 #: targets; ~100 planned solves per engine, wall time on a loaded 2-core VM): the slowest
 #: single solve that planned took ipopt 1.0 s, ipopt-lbfgs 8.4 s, sqp-gn 1.4 s, slsqp 23.7 s
-#: (under the 20 s CPU cap), where failing Ipopt solves ran to the 20 s cap. The dense SQP
-#: needs none.
-ENGINE_BUDGET = {"ipopt": FALLBACK_BUDGET, "ipopt-lbfgs": 10.0, "sqp-gn": 5.0, "slsqp": 20.0}
+#: (under the 20 s CPU cap), where failing Ipopt solves ran to the 20 s cap. The caps are
+#: set well above those (ipopt and sqp-gn ~7-10x): a user who names an engine gets its answer
+#: on larger tasks and slower machines too; the caps only bound a hopeless solve. The dense
+#: SQP needs none.
+ENGINE_BUDGET = {"ipopt": 10.0, "ipopt-lbfgs": 10.0, "sqp-gn": 10.0, "slsqp": 20.0}
 
 
 # ---- the planner --------------------------------------------------------------------------------
