@@ -5,6 +5,8 @@ Reports each mode's wall time, the one-time worker start-up (spawn, imports, pla
 separately, the speed-up over serial excluding start-up, and the overhead per target:
 (workers × wall − Σ plan times) / N, the worker time not spent planning (transport, scheduling,
 idle tails). Checks that every mode's controls and statuses equal the serial ones bit for bit.
+The Dask cluster's workers start without Dask's MALLOC_TRIM_THRESHOLD_ (see the README: with it
+every plan takes ~35 % longer).
 
     python benchmarks/bench_batch.py --n 200          # writes results/bench_batch.{md,csv}
     python benchmarks/bench_batch.py --n 10000 --modes dask --name bench_batch_10000
@@ -74,8 +76,12 @@ def run(n: int, seed: int, workers: int, chunksize: int | None,
 
 
 def _dask(robot, targets, workers: int, chunksize: int | None, ref, n: int) -> dict:
+    import dask
     import distributed
 
+    # Dask's nannies start workers with MALLOC_TRIM_THRESHOLD_=65536, which makes every plan
+    # ~35 % slower (casadi_interp.batch.worker.TRIM_ENV): unset, as the README recommends
+    dask.config.set({"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None})
     t0 = time.perf_counter()
     with (
         distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,

@@ -3,6 +3,7 @@ up-front errors."""
 
 from __future__ import annotations
 
+import logging
 import time
 
 import pytest
@@ -46,3 +47,40 @@ def test_the_owned_pool_spawns_no_fork_of_this_process():
         pool.shutdown(wait=True)
     with pytest.raises(ci.InputError, match="workers"):
         process_pool(0)
+
+
+def test_warm_up_warns_of_a_malloc_trim_threshold_in_the_workers(robot, monkeypatch, caplog):
+    """Workers whose environment sets MALLOC_TRIM_THRESHOLD_ (Dask's nannies: 65536) plan
+    ~35 % slower: warm_up says so and how to unset it; without it, no warning. (A thread pool:
+    its worker shares this process's environment.)"""
+    import concurrent.futures as cf
+
+    from casadi_interp.batch.pool import warm_up
+    from casadi_interp.batch.worker import TRIM_ENV
+
+    caplog.set_level(logging.WARNING, logger="casadi_interp.batch.front")
+    with cf.ThreadPoolExecutor(1) as ex:
+        monkeypatch.delenv(TRIM_ENV, raising=False)
+        warm_up(ex, robot)
+        assert not [r for r in caplog.records if TRIM_ENV in r.getMessage()]
+        monkeypatch.setenv(TRIM_ENV, "65536")
+        warm_up(ex, robot)
+    msgs = [r.getMessage() for r in caplog.records if TRIM_ENV in r.getMessage()]
+    assert len(msgs) == 1 and "=65536" in msgs[0] and "pre-spawn-environ" in msgs[0]
+
+
+def test_chunk_bounds_cover_every_target_once_guided_or_fixed():
+    """Guided chunks: contiguous, covering 0..n once, never longer than MAX_CHUNK, never
+    growing, ending in single targets (no worker idles behind a long last chunk); a given
+    chunksize is kept (the last chunk takes the rest)."""
+    from casadi_interp.batch.pool import MAX_CHUNK, chunk_bounds
+
+    for n, w in ((1, 2), (7, 2), (60, 2), (1000, 4)):
+        b = chunk_bounds(n, w)
+        assert b[0][0] == 0 and b[-1][1] == n
+        assert all(x[1] == y[0] for x, y in zip(b, b[1:]))
+        sizes = [y - x for x, y in b]
+        assert max(sizes) <= MAX_CHUNK and sizes == sorted(sizes, reverse=True)
+        assert sizes[-1] == 1
+    assert [y - x for x, y in chunk_bounds(60, 2)][:3] == [15, 12, 9]  # ceil(left / 4)
+    assert [y - x for x, y in chunk_bounds(10, 2, chunksize=4)] == [4, 4, 2]

@@ -18,7 +18,7 @@ from ..results.result import result_from_dict
 from ..robot.model import Robot
 from ..task.target import Target
 from .jobs import Job, failed_result, planner_options, split_options
-from .worker import plan_chunk, robot_wire, target_wire, warm_worker
+from .worker import TRIM_ENV, plan_chunk, robot_wire, target_wire, warm_worker
 
 #: one logger for the whole batch (configured by that name, e.g. by the batch command)
 log = logging.getLogger("casadi_interp.batch.front")
@@ -80,6 +80,24 @@ def _n_workers(executor: Any) -> int:
     return int(getattr(executor, "_max_workers", 2) or 2)
 
 
+#: guided chunks: each a 1/GUIDED share of the targets left per worker, at most MAX_CHUNK
+GUIDED, MAX_CHUNK = 2, 16
+
+
+def chunk_bounds(n: int, n_workers: int, chunksize: int | None = None) -> list[tuple[int, int]]:
+    """[start, stop) of each chunk of ``n`` targets: ``chunksize`` each if given, else guided
+    (OpenMP's schedule): each chunk ceil(left / (GUIDED · workers)) targets, at most
+    MAX_CHUNK, so the first chunks amortise the pool's per-task round trip (~1-3 ms) and the
+    last are short enough that no worker idles long at the end (60 targets on 2 workers in
+    fixed chunks of 3: 1.53-1.59x serial, of 1: 1.55-1.63x, guided: see bench_batch.py)."""
+    out, a = [], 0
+    while a < n:
+        size = chunksize or min(MAX_CHUNK, -(-(n - a) // (GUIDED * n_workers)))
+        out.append((a, min(n, a + size)))
+        a += size
+    return out
+
+
 def plan_parallel(planner: Planner, jobs: list[Job], executor, workers, chunksize):
     robot = planner.robot
     rd = robot_wire(robot)
@@ -92,14 +110,10 @@ def plan_parallel(planner: Planner, jobs: list[Job], executor, workers, chunksiz
     try:
         pool = executor.get_executor(pure=False) if _is_dask_client(executor) else executor
         n_workers = _n_workers(executor)
-        # ~8 chunks per worker: a chunk is the unit of load balance, so the last one leaves
-        # the other workers idle for its length (60 targets in chunks of 7 on 2 workers: one
-        # idle ~0.16 s of 0.85 s); at most 16 targets per chunk, at least 1
-        size = chunksize or max(1, min(16, len(jobs) // (8 * n_workers)))
         by_index = {j.index: j for j in jobs}
         wire = [(j.index, j.target if isinstance(j.target, str) else target_wire(j.target),
                  j.duration, j.kwargs) for j in jobs]  # fmt: skip
-        pending = [wire[i : i + size] for i in range(0, len(wire), size)]
+        pending = [wire[a:b] for a, b in chunk_bounds(len(wire), n_workers, chunksize)]
         restarts = 0
         while pending:
             futures = {pool.submit(plan_chunk, rd, opts, chunk): chunk for chunk in pending}
@@ -142,7 +156,9 @@ def plan_parallel(planner: Planner, jobs: list[Job], executor, workers, chunksiz
 
 
 def warm_up(executor, robot: Robot, **options) -> float:
-    """Start the workers of ``executor`` and build their planners; the seconds it took."""
+    """Start the workers of ``executor`` and build their planners; the seconds it took. Warns
+    (the batch logger) when the workers run with a malloc trim threshold set
+    (:data:`~casadi_interp.batch.worker.TRIM_ENV`, Dask's default), which slows every plan."""
     t0 = time.perf_counter()
     ctor, _ = split_options(options)
     rd, opts = robot_wire(robot), planner_options(Planner(robot, **ctor))
@@ -154,8 +170,14 @@ def warm_up(executor, robot: Robot, **options) -> float:
         futures = [executor.submit(warm_worker, rd, opts, i, pure=False, workers=[addr],
                                    allow_other_workers=False)
                    for addr, w in info.items() for i in range(int(w.get("nthreads", 1)))]
-        executor.gather(futures)
+        answers = executor.gather(futures)
     else:
         n = _n_workers(executor)
-        list(executor.map(warm_worker, [rd] * (4 * n), [opts] * (4 * n)))
+        answers = list(executor.map(warm_worker, [rd] * (4 * n), [opts] * (4 * n)))
+    trims = sorted({trim for _, trim in answers if trim is not None})
+    if trims:
+        log.warning("the workers run with %s=%s (Dask's nannies set 65536): plans there take"
+                    " ~35 %% longer; start the cluster with dask.config.set({'distributed.nanny"
+                    ".pre-spawn-environ.%s': None}) (or null in the Dask config file)",
+                    TRIM_ENV, "/".join(trims), TRIM_ENV)  # fmt: skip
     return time.perf_counter() - t0

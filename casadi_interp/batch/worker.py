@@ -101,10 +101,17 @@ def plan_chunk(robot_d: Mapping, options: dict, jobs: list[tuple]) -> list[tuple
     return out
 
 
-def warm_worker(robot_d: Mapping, options: dict, _slot: int = 0) -> int:
+#: glibc's malloc trim threshold, when the worker's environment sets one (Dask's nannies set
+#: 65536 for their workers): with it set, every freed block above 128 KiB goes back to the OS
+#: and is faulted in again (glibc's dynamic mmap threshold is off), and the dense check's
+#: temporaries make each plan ~35 % slower (40 IRB-120 plans: 0.44 s, 0.60 s with 65536)
+TRIM_ENV = "MALLOC_TRIM_THRESHOLD_"
+
+
+def warm_worker(robot_d: Mapping, options: dict, _slot: int = 0) -> tuple[int, str | None]:
     """Build the worker's planner (and import everything) before the clock starts
     (``_slot``: which of a Dask worker's threads this task is meant for; only makes the tasks
-    distinct)."""
+    distinct); (its pid, its :data:`TRIM_ENV` if set)."""
     _worker_planner(robot_d, options).prepare()
     time.sleep(0.2)  # so that the next warm-up task goes to another worker
-    return os.getpid()
+    return os.getpid(), os.environ.get(TRIM_ENV)
