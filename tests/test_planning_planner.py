@@ -398,7 +398,8 @@ def test_autos_ipopt_fallbacks_and_named_engines_have_a_budget_with_effort_fast(
 def test_a_failure_the_budget_cut_says_so_and_how_to_lift_it(irb120, monkeypatch):
     """A named engine's budget spent (here 0 s: sqpmethod stops before its first QP): the
     plan fails, its attempts say the budget stopped them, the message says how to lift it,
-    and a duration is still suggested (the dense SQP's search)."""
+    and, since the dense SQP plans this very duration, that the duration is feasible (no
+    longer one suggested, not an InfeasibleError)."""
     monkeypatch.setitem(ENGINE_BUDGET, "sqp-gn", 0.0)
     res = ci.Planner(irb120, solver="sqp-gn").plan(ci.paper_target(), 2.0,
                                                     raise_on_failure=False)  # fmt: skip
@@ -406,8 +407,11 @@ def test_a_failure_the_budget_cut_says_so_and_how_to_lift_it(irb120, monkeypatch
     assert any(r.status == CPU_BUDGET_STATUS for r in res.attempts)
     assert 'CPU budget of effort="fast" cut reach/paper-seeded' in res.message
     assert 'effort="best"' in res.message
-    with pytest.raises(ci.PlanningError, match="CPU budget"):
+    assert "This duration is feasible: the dense SQP plans it" in res.message
+    assert res.suggested_duration is None
+    with pytest.raises(ci.PlanningError, match="CPU budget") as err:
         ci.Planner(irb120, solver="sqp-gn").plan(ci.paper_target(), 2.0)
+    assert not isinstance(err.value, ci.InfeasibleError)
 
 
 def test_prepare_builds_what_the_sqp_attempts_build_on_first_use(irb120):

@@ -92,8 +92,10 @@ def _by(res: PlanResult) -> str:
     return "" if res.problem.get("solver") in ("auto", "sqp") else " by the dense SQP"
 
 
-def explain(res: PlanResult, diag: Diagnosis | None) -> tuple[type[PlanningError], str]:
-    """(exception class, message) for a failed result: what is off, what binds, what to try."""
+def explain(res: PlanResult, diag: Diagnosis | None,
+            elsewhere: str = "") -> tuple[type[PlanningError], str]:  # fmt: skip
+    """(exception class, message) for a failed result: what is off, what binds, what to try;
+    ``elsewhere``: the named engine that failed where the dense SQP plans this duration."""
     T = res.duration
     # a violation is a limit's (verify.Violation), a path constraint's (PathViolation) or a
     # collision's (CollisionViolation)
@@ -129,7 +131,11 @@ def explain(res: PlanResult, diag: Diagnosis | None) -> tuple[type[PlanningError
         f"joint {j + 1} ({nm}) {qty} {r:.2f}× its limit"
         for j, nm, qty, r in sorted(binding, key=lambda b: -b[3])[:4]
     )
-    if diag is not None and diag.duration and diag.planned:
+    if elsewhere:
+        hint = (f"This duration is feasible: the dense SQP plans it (solver=\"auto\" or"
+                f" \"sqp\"); {elsewhere} found no plan from its guesses (effort=\"best\" tries"
+                " every guess to the engine's own cap).")
+    elif diag is not None and diag.duration and diag.planned:
         hint = (f"Try a longer duration: {diag.duration:.3g} s works (planned{_by(res)} and"
                 " checked on the dense grid).")
     elif diag is not None and diag.duration and diag.duration <= T * (1 + 1e-9):
@@ -154,7 +160,7 @@ def explain(res: PlanResult, diag: Diagnosis | None) -> tuple[type[PlanningError
             f" unreachable within them (no plan found in T = {T:g} s, {res.status}; {where})"
         )
     if binding:
-        return InfeasibleError, (
+        return PlanningError if elsewhere else InfeasibleError, (
             f"binding limits: {text} (in T = {T:g} s). {hint} (no trajectory within the"
             f" limits found, {res.status}; {where})"
         )

@@ -35,9 +35,10 @@ class SearchPlanner(ResultPlanner, Protocol):
 
 
 def feasible(planner: SearchPlanner, case: Case, duration: float,
-             engine: str | None = None) -> Candidate | None:  # fmt: skip
+             engine: str | None = None, every_seed: bool = False) -> Candidate | None:  # fmt: skip
     """The plan the fast attempts (paper-seeded, then dense, on the primary back-end, or on
-    ``engine``) find for ``case`` in ``duration`` [s], if it passes the dense check."""
+    ``engine``; ``every_seed``: the IK-seeded ones too) find for ``case`` in ``duration`` [s],
+    if it passes the dense check."""
     c = Case(case.X0, case.target, float(duration), case.spec, case.via, case.collision, case.paths)
     attempts = planner.attempts(c.spec)
     first = attempts[0].solver
@@ -45,7 +46,8 @@ def feasible(planner: SearchPlanner, case: Case, duration: float,
     quick = tuple(dataclasses.replace(a, solver=engine or first,
                                       budget=a.budget if (engine or first) == a.solver else None)
                   for a in attempts
-                  if a.seed in (Seed.PAPER, Seed.PREVIOUS) and a.solver == first)  # fmt: skip
+                  if (every_seed or a.seed in (Seed.PAPER, Seed.PREVIOUS))
+                  and a.solver == first)  # fmt: skip
     best, _, _ = planner._attempt_all(c, quick)
     return best if best is not None and best.check.ok else None
 

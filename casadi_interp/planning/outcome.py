@@ -18,7 +18,7 @@ from ..results.result import AttemptRecord, LazyMapping, PlanResult
 from ..robot.ik import ik_solutions
 from ..robot.model import Robot
 from ..task.path_rows import pinned
-from .attempt import BUDGET_NOTE, SQP, Candidate, Case, errors, rng
+from .attempt import AUTO, BUDGET_NOTE, SQP, Candidate, Case, errors, rng
 from .diagnose import Diagnosis, diagnose, evidence, explain, failure_status
 
 
@@ -31,6 +31,8 @@ class ResultPlanner(Protocol):
     @property
     def solver(self) -> str: ...
     def shortest_duration(self, case: Case, **kw) -> tuple[float, Candidate] | None: ...
+    def feasible(self, case: Case, duration: float, engine: str | None = None,
+                 every_seed: bool = False) -> Candidate | None: ...  # fmt: skip
 
 
 def make_result(planner: ResultPlanner, case: Case, best: Candidate | None,
@@ -68,9 +70,13 @@ def make_result(planner: ResultPlanner, case: Case, best: Candidate | None,
     chk, rep = best.check, best.report
     ok = chk.ok
     diag: Diagnosis | None = None
+    elsewhere = ""  # a named engine that failed where the dense SQP plans this very duration
     if not ok:
         diag = diagnose(robot, s.order, s.intervals, case.X0, case.target, case.T)
-        if diag.ik and not case.via and s.formulation == "reach":
+        if (planner.solver not in (AUTO, SQP)
+                and planner.feasible(case, case.T, SQP, every_seed=True) is not None):
+            elsewhere = planner.solver  # no longer duration to suggest: this one works
+        elif diag.ik and not case.via and s.formulation == "reach":
             # a duration that is known to work, found by the planner itself (on the dense SQP:
             # a second or two, where a search on Ipopt or SLSQP takes a minute)
             upper = max(case.T * 16, diag.duration or 0.0)
@@ -104,7 +110,7 @@ def make_result(planner: ResultPlanner, case: Case, best: Candidate | None,
             res = replace(res, status="collision",
                           extras={**res.extras, "goal_collision": end})
     if not ok:
-        cls, msg = explain(res, diag)
+        cls, msg = explain(res, diag, elsewhere)
         cut = [r.name for r in records if BUDGET_NOTE in r.message]
         if cut:  # say so: the budget may have stopped a solve that was still going somewhere
             msg += (f" The CPU budget of effort=\"fast\" cut {', '.join(cut)} (see"
@@ -112,7 +118,8 @@ def make_result(planner: ResultPlanner, case: Case, best: Candidate | None,
         # the diagnosis estimates from the joint limits alone: with a path constraint broken
         # only a duration the search planned (paths included) is worth suggesting
         path = any(isinstance(v, PathViolation) for v in res.violations)
-        sure = diag is not None and diag.duration and (diag.planned or not path)
+        sure = (diag is not None and diag.duration and (diag.planned or not path)
+                and not elsewhere)  # fmt: skip
         res = replace(res, message=msg, violations=evidence(res, diag),
                        suggested_duration=diag.duration if sure and diag is not None else None)
         if raise_on_failure:

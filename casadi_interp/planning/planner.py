@@ -227,9 +227,11 @@ class Planner(AttemptLoop):
         return make_result(self, case, best, records, solve_time, self.build_time + build_time,
                             raise_on_failure)  # fmt: skip
 
-    def feasible(self, case: Case, duration: float) -> Candidate | None:
-        """The plan the fast attempts find for ``case`` in ``duration`` [s], if it passes."""
-        return _duration_search.feasible(self, case, duration)
+    def feasible(self, case: Case, duration: float, engine: str | None = None,
+                 every_seed: bool = False) -> Candidate | None:  # fmt: skip
+        """The plan the fast attempts (on ``engine``, default the planner's; ``every_seed``:
+        the IK-seeded ones too) find for ``case`` in ``duration`` [s], if it passes."""
+        return _duration_search.feasible(self, case, duration, engine, every_seed)
 
     def shortest_duration(self, case: Case, **kw) -> tuple[float, Candidate] | None:
         """See :func:`casadi_interp.planning.duration.shortest_duration`."""
