@@ -90,10 +90,12 @@ def _dask(robot, targets, workers: int, chunksize: int | None, ref, n: int) -> d
     ):  # fmt: skip
         batch.warm_up(client, robot)
         startup = time.perf_counter() - t0
+        trim = client.submit(os.environ.get, "MALLOC_TRIM_THRESHOLD_", pure=False).result()
         t0 = time.perf_counter()
         got = ci.plan_many(robot, targets, executor=client, chunksize=chunksize, progress=False)
         wall = time.perf_counter() - t0
-    return _row(f"Dask LocalCluster ({workers})", workers, startup, wall, got, ref, n)
+    note = "trim threshold unset" if trim is None else f"MALLOC_TRIM_THRESHOLD_={trim}"
+    return _row(f"Dask LocalCluster ({workers}; {note})", workers, startup, wall, got, ref, n)
 
 
 def _row(mode, w, startup, wall, got, ref, n) -> dict:

@@ -51,8 +51,8 @@ def test_the_owned_pool_spawns_no_fork_of_this_process():
 
 def test_warm_up_warns_of_a_malloc_trim_threshold_in_the_workers(robot, monkeypatch, caplog):
     """Workers whose environment sets MALLOC_TRIM_THRESHOLD_ (Dask's nannies: 65536) plan
-    ~35 % slower: warm_up says so and how to unset it; without it, no warning. (A thread pool:
-    its worker shares this process's environment.)"""
+    slower (benchmarks/bench_dask_trim.py): warm_up says so and how to unset it; without it,
+    no warning. (A thread pool: its worker shares this process's environment.)"""
     import concurrent.futures as cf
 
     from casadi_interp.batch.pool import warm_up

@@ -87,9 +87,9 @@ GUIDED, MAX_CHUNK = 2, 16
 def chunk_bounds(n: int, n_workers: int, chunksize: int | None = None) -> list[tuple[int, int]]:
     """[start, stop) of each chunk of ``n`` targets: ``chunksize`` each if given, else guided
     (OpenMP's schedule): each chunk ceil(left / (GUIDED · workers)) targets, at most
-    MAX_CHUNK, so the first chunks amortise the pool's per-task round trip (~1-3 ms) and the
-    last are short enough that no worker idles long at the end (60 targets on 2 workers in
-    fixed chunks of 3: 1.53-1.59x serial, of 1: 1.55-1.63x, guided: see bench_batch.py)."""
+    MAX_CHUNK, so the first chunks amortise the pool's per-task round trip and the last are
+    short enough that no worker idles long at the end (chunks of 1 pay the round trip per
+    target; long fixed chunks leave a worker idle behind the last one)."""
     out, a = [], 0
     while a < n:
         size = chunksize or min(MAX_CHUNK, -(-(n - a) // (GUIDED * n_workers)))
@@ -177,7 +177,7 @@ def warm_up(executor, robot: Robot, **options) -> float:
     trims = sorted({trim for _, trim in answers if trim is not None})
     if trims:
         log.warning("the workers run with %s=%s (Dask's nannies set 65536): plans there take"
-                    " ~35 %% longer; start the cluster with dask.config.set({'distributed.nanny"
-                    ".pre-spawn-environ.%s': None}) (or null in the Dask config file)",
+                    " ~1.3x as long; start the cluster after dask.config.set({'distributed"
+                    ".nanny.pre-spawn-environ.%s': None}) (or null in the Dask config file)",
                     TRIM_ENV, "/".join(trims), TRIM_ENV)  # fmt: skip
     return time.perf_counter() - t0

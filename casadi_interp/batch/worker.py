@@ -104,7 +104,8 @@ def plan_chunk(robot_d: Mapping, options: dict, jobs: list[tuple]) -> list[tuple
 #: glibc's malloc trim threshold, when the worker's environment sets one (Dask's nannies set
 #: 65536 for their workers): with it set, every freed block above 128 KiB goes back to the OS
 #: and is faulted in again (glibc's dynamic mmap threshold is off), and the dense check's
-#: temporaries make each plan ~35 % slower (40 IRB-120 plans: 0.44 s, 0.60 s with 65536)
+#: temporaries make each plan slower (benchmarks/bench_dask_trim.py: 1.33x in a plain process;
+#: a Dask worker 1.68x with it, 1.24x without)
 TRIM_ENV = "MALLOC_TRIM_THRESHOLD_"
 
 
