@@ -32,3 +32,15 @@ def test_slsqp_stops_at_its_cpu_budget_and_says_so():
     assert rep.status == CPU_BUDGET_STATUS and not rep.solved
     assert rep.iterations <= 1 and rep.extras["cpu_budget"] == 0.0
     assert "CPU budget" in rep.message
+
+
+def test_a_scipy_older_than_1_11_is_refused_with_the_version_it_needs(monkeypatch):
+    """Before SciPy 1.11 a callback's StopIteration (the CPU budget's stop) escaped minimize:
+    the back-end refuses such a SciPy up front, naming the version found and the one needed."""
+    import scipy
+
+    from casadi_interp.errors import SolverError
+
+    monkeypatch.setattr(scipy, "__version__", "1.9.3")
+    with pytest.raises(SolverError, match=r"SciPy >= 1\.11, found 1\.9\.3"):
+        ScipyBackend(tiny_problem())

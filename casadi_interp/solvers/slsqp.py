@@ -21,12 +21,17 @@ class ScipyBackend:
                  max_iter: int = 500, history: bool = True,
                  max_cpu_time: float = 20.0):  # fmt: skip
         try:
+            import scipy
             from scipy.optimize import minimize  # optional: only this back-end needs SciPy
         except ImportError as e:
             raise SolverError(
-                "solver 'slsqp' needs SciPy, which is not installed: pip install scipy"
-                " (or casadi-interp[bench])"
+                "solver 'slsqp' needs SciPy (>= 1.11), which is not installed:"
+                " pip install 'scipy>=1.11' (or casadi-interp[bench])"
             ) from e
+        version = tuple(int(v) for v in scipy.__version__.split(".")[:2] if v.isdigit())
+        if version < (1, 11):  # its callback's StopIteration (the CPU budget's stop) came then
+            raise SolverError(f"solver 'slsqp' needs SciPy >= 1.11, found {scipy.__version__}:"
+                              " pip install -U 'scipy>=1.11'")
         t0 = time.perf_counter()
         self._minimize = minimize
         self.name, self.problem, self.verbose, self.max_iter = name, problem, verbose, max_iter
@@ -78,7 +83,7 @@ class ScipyBackend:
                 hist.append(float(self.problem.loss_fn(xk, p)))
             if time.thread_time() > deadline:
                 over.append(True)
-                raise StopIteration  # SciPy ends the solve and returns this iterate
+                raise StopIteration  # SciPy >= 1.11 ends the solve and returns this iterate
 
         res = self._minimize(fun, np.asarray(x0, float), jac=True, method="SLSQP",
                              constraints=cons, callback=cb,
