@@ -225,3 +225,101 @@ def test_threads_asking_for_one_structure_load_it_once(monkeypatch):
     with ThreadPoolExecutor(8) as pool:
         got = list(pool.map(lambda _: native.compiled_planner(_FakeRobot(), spec), range(16)))
     assert loaded == [4] and all(g is got[0] for g in got)
+
+
+# ---- the C dense check: its own Newton–Euler, judged against Pinocchio and verify.check ----------
+def _states(robot, n: int, seed: int):
+    rng = np.random.default_rng(seed)
+    lo = np.where(np.isfinite(robot.q_min), robot.q_min, -np.pi)
+    hi = np.where(np.isfinite(robot.q_max), robot.q_max, np.pi)
+    return (rng.uniform(lo, hi, (n, robot.dof)), rng.uniform(-2, 2, (n, robot.dof)),
+            rng.uniform(-5, 5, (n, robot.dof)))  # fmt: skip
+
+
+def test_the_dense_checks_newton_euler_is_pinocchios(cplanner, irb120, cache, make_dh_rows,
+                                                      make_transform):  # fmt: skip
+    """ci_plan_torques (written by hand in the template, not the NLP's CasADi graph) equals
+    Pinocchio's rnea to 1e-9 on 30 random states: the IRB-120, the UR5 from its URDF, and a
+    random DH chain with two prismatic joints, a random base, tool and gravity."""
+    pin = pytest.importorskip("pinocchio")
+    from .oracles import UR5, PinIRB120, pin_dh, pin_q, pin_reduced, pin_v
+
+    ref = PinIRB120()
+    for q, qd, qdd in zip(*_states(irb120, 30, 1)):
+        assert np.abs(cplanner.torques(q, qd, qdd) - ref.rnea(q, qd, qdd)).max() <= 1e-9
+    ur5 = ci.load_robot(str(UR5), base="base_link", tip="tool0")
+    model = pin_reduced(UR5, ur5)
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, pin.neutral(model))
+    model.gravity.linear = data.oMf[model.getFrameId("base_link")].rotation @ ur5.gravity
+    planner = native.compiled_planner(ur5, SMALL)
+    for q, qd, qdd in zip(*_states(ur5, 30, 2)):
+        want = pin.rnea(model, data, pin_q(model, ur5, q), pin_v(model, ur5, qd),
+                        pin_v(model, ur5, qdd))  # fmt: skip
+        assert np.abs(planner.torques(q, qd, qdd) - want).max() <= 1e-9
+    rows = make_dh_rows(53, n=5, prismatic=(0, 2))
+    base, tool = make_transform(53), make_transform(54)
+    gravity = np.random.default_rng(53).normal(size=3) * 5
+    robot = ci.robot_from_dh("r", rows, "standard", gravity=gravity, base=base, tool=tool)
+    model, _ = pin_dh(rows, "standard", base, tool, gravity)
+    data = model.createData()
+    planner = native.compiled_planner(robot, SMALL)
+    for q, qd, qdd in zip(*_states(robot, 30, 3)):
+        want = pin.rnea(model, data, q, qd, qdd)
+        assert np.abs(planner.torques(q, qd, qdd) - want).max() <= 1e-9
+
+
+QUANTITY = {0: "position", 1: "velocity", 2: "torque", 3: "acceleration", 4: "jerk"}
+
+
+@pytest.mark.parametrize("scale", [1.0, 0.0, 2.0, 6.0, -3.0])
+def test_the_c_dense_check_judges_as_verify_check(cplanner, irb120, scale):
+    """ci_plan_check_p on Table IV's controls scaled by ``scale`` (1: the plan; others break
+    the target and, from 2 on, limits between the samples) against verify.check on the same
+    trajectory: the same samples, every ratio to 1e-12, a violation iff verify.check finds one
+    (the C's worst is one of verify.check's, at its time), the same target verdict."""
+    from casadi_interp.check import verify
+    from casadi_interp.motion.trajectory import Trajectory
+    from casadi_interp.nlp.problem import Problem
+
+    target, X0 = ci.paper_target(), np.zeros((4, 6))
+    res = ci.plan(irb120, target, T, q0=np.zeros(6), solver="sqp")
+    U = scale * res.controls
+    p = Problem(irb120, ProblemSpec()).parameters(X0, target, T)
+    code, info = cplanner.check_p(p, U)
+    ref = verify.check(Trajectory(T, X0, U, robot=irb120), irb120, target)
+    assert info["dense_samples"] == ref.n_samples
+    for q, r in ref.max_ratio.items():
+        assert abs(info[f"max_ratio_{q}"] - r) <= 1e-12 * (1 + r), q
+    assert (info["violated_joint"] >= 0) == bool(ref.violations)
+    if ref.violations:
+        got = (info["violated_joint"], QUANTITY[info["violated_quantity"]])
+        hit = [v for v in ref.violations if (v.joint_index, v.quantity) == got]
+        assert hit and abs(hit[0].time - info["violated_time"]) <= 1e-12
+    assert (code == 0) == ref.ok
+    assert (code == 6) == (not ref.target_reached)  # the target is judged first
+    assert code in (0, 6, 7)
+    bad = U.copy()
+    bad[0, 0] = np.nan
+    assert cplanner.check_p(p, bad)[0] == 1
+
+
+def test_codegen_plans_are_judged_by_the_c_check_unless_workspace(cplanner, irb120, monkeypatch):
+    """codegen=True on Table IV: the C's dense check decides (verify.check is not called), and
+    the result's ratios and errors are verify.check's on the same trajectory to 1e-12; with a
+    floor (exact distances) verify.check decides."""
+    from casadi_interp.check import verify
+
+    calls = []
+    real = verify.check
+    monkeypatch.setattr(verify, "check", lambda *a, **k: calls.append(1) or real(*a, **k))
+    res = ci.plan(irb120, ci.paper_target(), T, q0=np.zeros(6), codegen=True)
+    assert res.success and res.attempts[0].solver == "c" and not calls
+    ref = real(res.trajectory, irb120, ci.paper_target())
+    assert res.max_ratio.keys() == ref.max_ratio.keys()
+    assert all(abs(res.max_ratio[q] - r) <= 1e-12 for q, r in ref.max_ratio.items())
+    assert res.dense_samples == ref.n_samples
+    assert abs(res.errors["position"] - ref.position_error) <= 1e-12
+    floor = ci.plan(irb120, ci.paper_target(), T, q0=np.zeros(6), codegen=True, floor=True,
+                    raise_on_failure=False)  # fmt: skip
+    assert calls and floor.attempts[0].solver == "c"

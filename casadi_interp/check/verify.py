@@ -208,6 +208,25 @@ def goal_errors_np(robot, target, q: np.ndarray, qd: np.ndarray):
     return goal_errors(robot, target, q, qd, pose=T, flange_twist=tw)
 
 
+def goals_only(traj, robot, target, ratios: dict[str, float], n_samples: int, *,
+               via: tuple = ()) -> Check:  # fmt: skip
+    """The Check of ``traj`` whose limits another implementation of this check found held on
+    the same dense grid (the compiled C planner's, with its own Newton–Euler: ``ratios`` per
+    quantity, ``n_samples``); the goal at T and at every via-point by the numpy FK here, as
+    :func:`check` does. For a task without workspace or path constraints."""
+    n = traj.order
+    names = _cached(_LIMIT_CACHE, (robot.fingerprint, n), lambda: _limit_rows(robot, n))[0]
+    end = traj.state(traj.duration)
+    e = goal_errors_np(robot, target, end[0], end[1] if n >= 2 else traj.controls[-1])
+    wp = []
+    for w in via:
+        Sw = traj.sample(w.time)[0]
+        wp.append((w.time, goal_errors_np(robot, w.target, Sw[0], Sw[1])))
+    return Check(violations=(), position_error=e.position, rotation_error=e.rotation,
+                 twist_error=e.twist, max_ratio={nm: float(ratios[nm]) for nm, _ in names},
+                 n_samples=int(n_samples), waypoint_errors=tuple(wp))  # fmt: skip
+
+
 def check(traj, robot, target, points_per_interval: int = 50, rate: float = 1000.0, *,
           via: tuple = (), collision=None, paths=None) -> Check:  # fmt: skip
     """Sample ``traj`` at ≥ ``points_per_interval`` points per interval and at ≥ ``rate`` Hz:

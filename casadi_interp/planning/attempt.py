@@ -189,17 +189,25 @@ def compiled_candidate(robot: Robot, built: Built, case: Case) -> Candidate | No
         return None
     p = case.params(built)
     t0 = time.perf_counter()
-    # the C's own dense check would repeat what candidate()'s verify.check (the independent
-    # oracle, path constraints included) decides: about a third of a Table IV ci_plan_p
-    # (bench_cplan.py: 0.88 ms without it, 1.31 ms with it)
-    code, U, info = planner.plan_p(p, dense_check=False)
+    # the C's dense check (limits on verify.check's grid, torques by its own Newton–Euler, not
+    # the NLP's graph) decides a plan without workspace or path constraints; with them (exact
+    # distances, path rows) verify.check decides, and the C's check would only repeat part
+    own_check = case.collision is None and case.paths is None
+    code, U, info = planner.plan_p(p, dense_check=own_check)
     if code == 1:  # the C's own input check (e.g. a start outside the limits): Python decides
         return None
     rep = SolveReport(U, native.STATUS.get(code, f"code {code}"), code == 0,
                       info["iterations"], time.perf_counter() - t0, native.describe(code, info),
                       extras={"elastic_steps": info["elastic_steps"], "c_code": code})  # fmt: skip
     att = Attempt("c/paper-seeded", case.spec, Seed.PAPER, C)
-    return candidate(robot, built, att, case, p, rep)
+    if not (own_check and code == 0):  # a failure's report (every violation) is verify.check's
+        return candidate(robot, built, att, case, p, rep)
+    traj = Trajectory(case.T, case.X0, U, robot=robot)
+    ratios = {q: info[f"max_ratio_{q}"]
+              for q in ("position", "velocity", "acceleration", "jerk", "torque")}
+    chk = verify.goals_only(traj, robot, case.target, ratios, info["dense_samples"],
+                            via=case.via)  # fmt: skip
+    return Candidate(att, rep, traj, chk, loss_of(built, rep.x, p), info["objective"])
 
 
 def loss_of(built: Built, x: np.ndarray, p: np.ndarray) -> float:

@@ -23,7 +23,8 @@ INFO_FIELDS = (("iterations", "i"), ("stage1_iterations", "i"), ("stage1_trials"
                ("max_ratio_position", "d"), ("max_ratio_velocity", "d"),
                ("max_ratio_torque", "d"), ("dense_samples", "i"), ("violated_joint", "i"),
                ("violated_quantity", "i"), ("violated_time", "d"),
-               ("goal_violation", "d"))  # fmt: skip
+               ("goal_violation", "d"), ("max_ratio_acceleration", "d"),
+               ("max_ratio_jerk", "d"))  # fmt: skip
 
 class CInfo(ctypes.Structure):
     _fields_ = [(n, ctypes.c_int if t == "i" else ctypes.c_double) for n, t in INFO_FIELDS]
@@ -62,6 +63,12 @@ def bind(lib: ctypes.CDLL) -> None:
     f.restype = ctypes.c_int
     f.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.POINTER(CInfo), ctypes.c_void_p,
                   ctypes.c_void_p, ctypes.c_int]  # fmt: skip
+    f = lib.ci_plan_check_p
+    f.restype = ctypes.c_int
+    f.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.POINTER(CInfo), ctypes.c_void_p]
+    f = lib.ci_plan_torques
+    f.restype = None
+    f.argtypes = [ctypes.c_void_p] * 4
     if hasattr(lib, "ci_plan"):
         lib.ci_plan.restype = ctypes.c_int
         lib.ci_plan.argtypes = [ctypes.POINTER(CTarget), ctypes.c_void_p, ctypes.c_double,
@@ -83,6 +90,24 @@ def call_p(lib, p, k: int, m: int, work, dense_check: bool = True
     code = lib.ci_plan_p_ex(P.ctypes.data, U.ctypes.data, ctypes.byref(info), work, None,
                             0 if dense_check else NO_DENSE_CHECK)  # fmt: skip
     return code, U, {n: getattr(info, n) for n, _ in INFO_FIELDS}
+
+
+def call_check_p(lib, p, controls, work) -> tuple[int, dict]:
+    """``ci_plan_check_p``: the C's dense check of ``controls`` (k, m) for the parameters p:
+    (code, info)."""
+    P = np.ascontiguousarray(p, float)
+    U = np.ascontiguousarray(controls, float)
+    info = CInfo()
+    code = lib.ci_plan_check_p(P.ctypes.data, U.ctypes.data, ctypes.byref(info), work)
+    return code, {n: getattr(info, n) for n, _ in INFO_FIELDS}
+
+
+def call_torques(lib, q, qd, qdd) -> np.ndarray:
+    """``ci_plan_torques`` at one state (m,) each: τ (m,)."""
+    q, qd, qdd = (np.ascontiguousarray(x, float) for x in (q, qd, qdd))
+    tau = np.zeros(q.size)
+    lib.ci_plan_torques(q.ctypes.data, qd.ctypes.data, qdd.ctypes.data, tau.ctypes.data)
+    return tau
 
 
 def call_p_trace(lib, p, k: int, m: int, work, capacity: int = 1000):

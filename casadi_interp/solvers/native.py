@@ -35,6 +35,7 @@ from ..compiled.cache import cache_dir, cache_location, file_sha256, stats, veri
 from ..compiled.compiler import CFLAGS, compiler, compiler_version
 from ..errors import CodegenError
 from ..nlp.spec import ProblemSpec
+from . import cplan_ctypes as cc
 from .cplan import classic, describe_task, planner_sources
 from .cplan_ctypes import CODES, INFO_FIELDS, CInfo, CTarget, bind, call_p, call_p_trace
 
@@ -261,6 +262,16 @@ class CompiledPlanner:
         (:meth:`casadi_interp.nlp.problem.Problem.parameters`), any task of the structure;
         ``dense_check=False``: the C skips its dense check (the caller runs verify.check)."""
         return call_p(self.lib, p, self.k, self.m, ctypes.addressof(self._work()), dense_check)
+
+    def check_p(self, p: np.ndarray, controls: np.ndarray) -> tuple[int, dict]:
+        """(return code, info) of ``ci_plan_check_p``: the C's dense check of ``controls``
+        (k, m) for the NLP's parameters p (limits on the dense grid by its own Newton–Euler,
+        the goals; not the path constraints)."""
+        return cc.call_check_p(self.lib, p, controls, ctypes.addressof(self._work()))
+
+    def torques(self, q, qd, qdd) -> np.ndarray:
+        """``ci_plan_torques``: the dense check's own inverse dynamics at one state."""
+        return cc.call_torques(self.lib, q, qd, qdd)
 
     def plan_p_trace(self, p: np.ndarray, capacity: int = 1000):
         """:meth:`plan_p` with the iterate trace of both stages (``ci_plan_p_trace``):
