@@ -152,6 +152,17 @@ int main(void) {
     memcpy(s, start, sizeof s); s[2] = NAN; printf("nan_start %d\n", bad(&tg, s, 2.0, 0));
     memcpy(s, start, sizeof s); s[1] = 3.0; printf("start_outside %d\n", bad(&tg, s, 2.0, 0));
     printf("null_work %d\n", bad(&tg, start, 2.0, 1));
+    {  /* the dense check's own dynamics at a moving state; the check alone refuses NULL */
+        double q[CI_PLAN_DOF], tau[CI_PLAN_DOF]; int j, fin = 1;
+        void *w = malloc(ci_plan_work_size());
+        for (j = 0; j < CI_PLAN_DOF; j++) q[j] = 0.3 * (j + 1);
+        ci_plan_torques(q, q, q, tau);
+        for (j = 0; j < CI_PLAN_DOF; j++) fin &= isfinite(tau[j]) && tau[j] != 0.0;
+        printf("torques_finite %d\n", fin);
+        printf("check_null %d %d\n", ci_plan_check_p(0, ja.U, 0, w),
+               ci_plan_check_p(start, 0, 0, w));
+        free(w);
+    }
     return 0;
 }
 """
@@ -184,3 +195,4 @@ def test_sanitizers_clean(gen):
     out = _driver(gen, flags, "driver_san")
     assert out["threads"] == [0, 0, 1]
     assert out["null_work"] == [1]
+    assert out["torques_finite"] == [1] and out["check_null"] == [1, 1]
