@@ -228,16 +228,8 @@ def test_threads_asking_for_one_structure_load_it_once(monkeypatch):
 
 
 # ---- the C dense check: its own Newton–Euler, judged against Pinocchio and verify.check ----------
-def _states(robot, n: int, seed: int):
-    rng = np.random.default_rng(seed)
-    lo = np.where(np.isfinite(robot.q_min), robot.q_min, -np.pi)
-    hi = np.where(np.isfinite(robot.q_max), robot.q_max, np.pi)
-    return (rng.uniform(lo, hi, (n, robot.dof)), rng.uniform(-2, 2, (n, robot.dof)),
-            rng.uniform(-5, 5, (n, robot.dof)))  # fmt: skip
-
-
 def test_the_dense_checks_newton_euler_is_pinocchios(cplanner, irb120, cache, make_dh_rows,
-                                                      make_transform):  # fmt: skip
+                                                      make_transform, make_states):  # fmt: skip
     """ci_plan_torques (written by hand in the template, not the NLP's CasADi graph) equals
     Pinocchio's rnea to 1e-9 on 30 random states: the IRB-120, the UR5 from its URDF, and a
     random DH chain with two prismatic joints, a random base, tool and gravity."""
@@ -245,7 +237,7 @@ def test_the_dense_checks_newton_euler_is_pinocchios(cplanner, irb120, cache, ma
     from .oracles import UR5, PinIRB120, pin_dh, pin_q, pin_reduced, pin_v
 
     ref = PinIRB120()
-    for q, qd, qdd in zip(*_states(irb120, 30, 1)):
+    for q, qd, qdd in make_states(irb120, 30, 1):
         assert np.abs(cplanner.torques(q, qd, qdd) - ref.rnea(q, qd, qdd)).max() <= 1e-9
     ur5 = ci.load_robot(str(UR5), base="base_link", tip="tool0")
     model = pin_reduced(UR5, ur5)
@@ -253,7 +245,7 @@ def test_the_dense_checks_newton_euler_is_pinocchios(cplanner, irb120, cache, ma
     pin.framesForwardKinematics(model, data, pin.neutral(model))
     model.gravity.linear = data.oMf[model.getFrameId("base_link")].rotation @ ur5.gravity
     planner = native.compiled_planner(ur5, SMALL)
-    for q, qd, qdd in zip(*_states(ur5, 30, 2)):
+    for q, qd, qdd in make_states(ur5, 30, 2):
         want = pin.rnea(model, data, pin_q(model, ur5, q), pin_v(model, ur5, qd),
                         pin_v(model, ur5, qdd))  # fmt: skip
         assert np.abs(planner.torques(q, qd, qdd) - want).max() <= 1e-9
@@ -264,7 +256,7 @@ def test_the_dense_checks_newton_euler_is_pinocchios(cplanner, irb120, cache, ma
     model, _ = pin_dh(rows, "standard", base, tool, gravity)
     data = model.createData()
     planner = native.compiled_planner(robot, SMALL)
-    for q, qd, qdd in zip(*_states(robot, 30, 3)):
+    for q, qd, qdd in make_states(robot, 30, 3):
         want = pin.rnea(model, data, q, qd, qdd)
         assert np.abs(planner.torques(q, qd, qdd) - want).max() <= 1e-9
 
