@@ -51,8 +51,9 @@ def test_bad_tree_structure(tmp_path):
     dangling = _two_link(
         '<joint name="b" type="fixed"><parent link="l1"/><child link="l9"/></joint>'
     )
-    with pytest.raises(ModelError, match="unknown child link 'l9'"):
+    with pytest.raises(ModelError, match="unknown child link 'l9'") as ei:
         load_urdf(_write(tmp_path, dangling, "a.urdf"))
+    assert '<link name="l9"/>' in str(ei.value)  # what would fix it
     two_parents = _two_link(
         '<joint name="b" type="fixed"><parent link="base"/><child link="l1"/></joint>'
     )

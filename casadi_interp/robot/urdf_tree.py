@@ -70,7 +70,9 @@ def build_tree(robot, where: str) -> Tree:
             if ln not in links:
                 raise ModelError(
                     f"{where}: joint {j.name!r} has unknown {role} link {ln!r};"
-                    f" links: {fmt_names(links)}"
+                    f" links: {fmt_names(links)} (every link a joint names must be declared:"
+                    f" add <link name=\"{ln}\"/> to the file, as urdfdom and Pinocchio"
+                    " require too)"
                 )
         if j.child in parent_joint:
             raise ModelError(

@@ -8,9 +8,9 @@ once; the sizes, the goal rows' bounds, the distance bound, the smooth end's ord
 SQP option are read from the back-ends; the rest — point and goal-time maps, linear rows, the
 jerk quadratic, the chain rule of the rows to U, the SQP loop, the QP, stage 1, nearest turn,
 steer_controls and the dense check with its own Newton–Euler (``ci_plan_torques``, from the
-robot's numbers: :func:`_dynamics_data`; not the NLP's graph) — is the C in ``templates/``. Exported files:
-:mod:`casadi_interp.codegen`; run in this process: :mod:`.native`; the ctypes binding of the
-compiled library: :mod:`.cplan_ctypes`.
+robot's numbers: :func:`_dynamics_data`; not the NLP's graph) — is the C in ``templates/``.
+Exported files: :mod:`casadi_interp.codegen`; run in this process: :mod:`.native`; the ctypes
+binding of the compiled library: :mod:`.cplan_ctypes`.
 """
 
 from __future__ import annotations
