@@ -264,12 +264,14 @@ def test_the_dense_checks_newton_euler_is_pinocchios(cplanner, irb120, cache, ma
 QUANTITY = {0: "position", 1: "velocity", 2: "torque", 3: "acceleration", 4: "jerk"}
 
 
-@pytest.mark.parametrize("scale", [1.0, 0.0, 2.0, 6.0, -3.0])
-def test_the_c_dense_check_judges_as_verify_check(cplanner, irb120, scale):
+@pytest.mark.parametrize("scale, duration", [(1.0, T), (0.0, T), (2.0, T), (6.0, T), (-3.0, T),
+                                             (1.0, 1.37), (0.5, 3.3)])  # fmt: skip
+def test_the_c_dense_check_judges_as_verify_check(cplanner, irb120, scale, duration):
     """ci_plan_check_p on Table IV's controls scaled by ``scale`` (1: the plan; others break
-    the target and, from 2 on, limits between the samples) against verify.check on the same
-    trajectory: the same samples, every ratio to 1e-12, a violation iff verify.check finds one
-    (the C's worst is one of verify.check's, at its time), the same target verdict."""
+    the target and, from 2 on, limits between the samples), over T = 2 s and two durations
+    whose intervals are not whole milliseconds, against verify.check on the same trajectory:
+    the same samples, every ratio to 1e-12, a violation iff verify.check finds one (the C's
+    worst is one of verify.check's, at its time), the same target verdict."""
     from casadi_interp.check import verify
     from casadi_interp.motion.trajectory import Trajectory
     from casadi_interp.nlp.problem import Problem
@@ -277,9 +279,9 @@ def test_the_c_dense_check_judges_as_verify_check(cplanner, irb120, scale):
     target, X0 = ci.paper_target(), np.zeros((4, 6))
     res = ci.plan(irb120, target, T, q0=np.zeros(6), solver="sqp")
     U = scale * res.controls
-    p = Problem(irb120, ProblemSpec()).parameters(X0, target, T)
+    p = Problem(irb120, ProblemSpec()).parameters(X0, target, duration)
     code, info = cplanner.check_p(p, U)
-    ref = verify.check(Trajectory(T, X0, U, robot=irb120), irb120, target)
+    ref = verify.check(Trajectory(duration, X0, U, robot=irb120), irb120, target)
     assert info["dense_samples"] == ref.n_samples
     for q, r in ref.max_ratio.items():
         assert abs(info[f"max_ratio_{q}"] - r) <= 1e-12 * (1 + r), q
