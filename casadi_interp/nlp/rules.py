@@ -110,15 +110,19 @@ class Family:
         P = len(times)
         lo, hi = np.tile(self.lo[J], (P, 1)), np.tile(self.hi[J], (P, 1))
         if start is not None:
-            x0 = np.asarray(start, float)[J] / self.scale[J]
-            first = first_interval(times, intervals)
-            if self.order is None:  # torque: a symmetric bound
-                hi[first] = np.maximum(hi[first], np.abs(x0))
-                lo[first] = -hi[first]
-            else:
-                lo[first] = np.minimum(lo[first], x0)
-                hi[first] = np.maximum(hi[first], x0)
+            self.relax(lo, hi, start, first_interval(times, intervals), J)
         return lo, hi
+
+    def relax(self, lo, hi, start, first, joints) -> None:
+        """The first-interval rule in place on the bounds (lo, hi) of :meth:`bounds`: on the
+        rows ``first`` never tighter than ``start`` (unscaled, (m,)) on the ``joints``."""
+        x0 = np.asarray(start, float)[joints] / self.scale[joints]
+        if self.order is None:  # torque: a symmetric bound
+            hi[first] = np.maximum(hi[first], np.abs(x0))
+            lo[first] = -hi[first]
+        else:
+            lo[first] = np.minimum(lo[first], x0)
+            hi[first] = np.maximum(hi[first], x0)
 
 
 def limit_families(limits, spec) -> list[Family]:

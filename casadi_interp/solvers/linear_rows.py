@@ -25,36 +25,77 @@ class Block:
     labels: list
 
 
+class LinearRows:
+    """:func:`linear_rows` of one structure (``limits``, ``spec``, the points' ``times``,
+    ``end``): the families, their tiled bounds, the Jacobian's sparsity and the labels are
+    computed once; a call fills in what depends on (X0, T)."""
+
+    def __init__(self, limits, spec, times, end: str):
+        self.spec, self.times, self.n, self.P = spec, times, spec.order, len(times)
+        self.m = limits.q_max.size
+        self.families = rules.limit_families(limits, spec)
+        self.joints = [fam.joints for fam in self.families]
+        self.bounds = [fam.bounds(times, spec.intervals) for fam in self.families]
+        self.first = rules.first_interval(times, spec.intervals)
+        self.smooth = (tuple(rules.smooth_end_orders(spec))
+                       if end == "smooth" and spec.formulation != "paper" else ())  # fmt: skip
+        labs = []
+        for fam, J in zip(self.families, self.joints):
+            labs += [(fam.name, int(j), t) for t in times for j in J]
+        for r in self.smooth:
+            labs += [(f"end derivative {r}", j, 1.0) for j in range(self.m)]
+        self.labels = labs
+        self._scatter: dict[int, list] = {}  # intervals k -> each family's flat G indices
+
+    def scatter(self, k: int) -> list:
+        """Each family's flat indices into G (rows, k·m) of its entries G4[p, jj, i, J[jj]] in
+        the order (jj, p, i) of ``Cu[r][None] / s[J][:, None, None]``."""
+        hit = self._scatter.get(k)
+        if hit is None:
+            hit, row0, P, m = [], 0, self.P, self.m
+            for J in self.joints:
+                jj, p, i = np.meshgrid(np.arange(J.size), np.arange(P), np.arange(k),
+                                       indexing="ij")  # fmt: skip
+                hit.append(((row0 + p * J.size + jj) * (k * m) + i * m + J[jj]).ravel())
+                row0 += P * J.size
+            self._scatter[k] = hit
+        return hit
+
+    def __call__(self, X0, Cx, Cu, CxT, CuT, labels: bool = True):
+        """See :func:`linear_rows`."""
+        n, P, m, k = self.n, self.P, self.m, Cu.shape[-1]
+        rows = sum(P * J.size for J in self.joints)
+        G = np.zeros((rows + m * len(self.smooth), k * m))
+        Gf = G.reshape(-1)
+        c, lo, hi = [], [], []
+        for fam, J, (lo_t, hi_t), idx in zip(self.families, self.joints, self.bounds,
+                                              self.scatter(k)):  # fmt: skip
+            r, s = fam.order, fam.scale
+            Gf[idx] = (Cu[r][None] / s[J][:, None, None]).ravel()
+            c.append(((Cx[r] @ X0)[:, J] / s[J]).ravel())
+            lo_p, hi_p = lo_t, hi_t
+            if r < n:  # on the first interval never tighter than the start's own value
+                lo_p, hi_p = lo_t.copy(), hi_t.copy()
+                fam.relax(lo_p, hi_p, X0[r], self.first, J)
+            lo.append(lo_p.ravel())
+            hi.append(hi_p.ravel())
+        for i, r in enumerate(self.smooth):
+            G[rows + i * m: rows + (i + 1) * m] = np.kron(CuT[r], np.eye(m))
+            c.append((CxT[r] @ X0).ravel())
+            lo.append(np.zeros(m))
+            hi.append(np.zeros(m))
+        return G, np.concatenate(c), np.concatenate(lo), np.concatenate(hi), (
+            list(self.labels) if labels else [])
+
+
 def linear_rows(limits, spec, times, end: str, X0, Cx, Cu, CxT, CuT, labels: bool = True):
     """Limit rows that are linear in U: (G, c, lo, hi, labels) with value G·vec(U) + c, from
     the point maps (Cx, Cu) (eq. 9) at the constraint points' ``times`` (fractions of T), each
     family's bounds by :func:`casadi_interp.nlp.rules.limit_families` (margin, first-interval
     rule); with end "smooth" also q^(r)(T) = 0 for r = 2 … n−1 from the maps at T (CxT,
-    CuT). Row (p, j) of a family is point p, joint j; ``labels=False``: an empty label list."""
-    n, P = spec.order, len(times)
-    m, k = limits.q_max.size, Cu.shape[-1]
-    G, c, lo, hi, labs = [], [], [], [], []
-    for fam in rules.limit_families(limits, spec):
-        r, s, J = fam.order, fam.scale, fam.joints
-        G4 = np.zeros((P, J.size, k, m))
-        G4[:, np.arange(J.size), :, J] = Cu[r][None] / s[J][:, None, None]
-        off = (Cx[r] @ X0)[:, J] / s[J]
-        lo_p, hi_p = fam.bounds(times, spec.intervals, X0[r] if r < n else None)
-        G.append(G4.reshape(P * J.size, k * m))
-        c.append(off.ravel())
-        lo.append(lo_p.ravel())
-        hi.append(hi_p.ravel())
-        if labels:
-            labs += [(fam.name, int(j), t) for t in times for j in J]
-    if end == "smooth" and spec.formulation != "paper":
-        for r in rules.smooth_end_orders(spec):
-            G.append(np.kron(CuT[r], np.eye(m)))
-            c.append((CxT[r] @ X0).ravel())
-            lo.append(np.zeros(m))
-            hi.append(np.zeros(m))
-            if labels:
-                labs += [(f"end derivative {r}", j, 1.0) for j in range(m)]
-    return np.vstack(G), np.concatenate(c), np.concatenate(lo), np.concatenate(hi), labs
+    CuT). Row (p, j) of a family is point p, joint j; ``labels=False``: an empty label list.
+    One structure's repeated calls: :class:`LinearRows`."""
+    return LinearRows(limits, spec, times, end)(X0, Cx, Cu, CxT, CuT, labels)
 
 
 def quadratic_objective(spec, X0, dt: float):

@@ -24,7 +24,7 @@ from ..nlp import rules
 from ..task.goal import GoalSpec
 from . import curvature, sqp_core
 from .base import SolveReport
-from .linear_rows import Block, linear_rows
+from .linear_rows import Block, LinearRows
 from .sqp_function import SqpFunction
 from .sqp_objective import SmoothnessObjective
 
@@ -82,13 +82,19 @@ class SqpBackend:
                                     self.times, compiled)  # fmt: skip
         self.library = self.function.library
         self.reach_objective = SmoothnessObjective(robot, s)
+        # what every solve's rows share: the linear rows' structure, the torque family's
+        # bounds before the first-interval rule, the labels
+        self.linear = LinearRows(robot.limits, s, self.times, self.end)
+        self.torque = rules.torque_family(robot.limits, s)
+        self.torque_bounds = self.torque.bounds(self.times, self.k, joints=np.arange(self.m))
+        self.first = rules.first_interval(self.times, self.k)
+        self.tlab = [("torque", j, t) for t in self.times for j in range(self.m)]
         self.build_time = time.perf_counter() - t0
 
     # ---- one solve ----------------------------------------------------------------------------
     def linear_blocks(self, X0, Cx, Cu, CxT, CuT, labels: bool = True):
         """See :func:`casadi_interp.solvers.linear_rows.linear_rows`."""
-        return linear_rows(self.robot.limits, self.spec, self.times, self.end, X0, Cx, Cu,
-                           CxT, CuT, labels)  # fmt: skip
+        return self.linear(X0, Cx, Cu, CxT, CuT, labels)
 
     def blocks(self, x, ctx, jac=True):
         """Every constraint block at x (vec U); ctx holds the per-call maps. Without jac the
@@ -181,15 +187,15 @@ class SqpBackend:
         """The rows' context from the point maps (Cx, Cu) and the goal-time maps (gCx, gCu):
         offsets, linear rows (``lin`` if the caller has them), bounds and labels; ``tau0``:
         the start's torques if known (:meth:`start_torque`)."""
-        m, f = self.m, self.function
-        fam = rules.torque_family(self.robot.limits, self.spec)
+        m, f, fam = self.m, self.function, self.torque
+        tlo, thi = self.torque_bounds
         if np.any(np.isfinite(fam.hi)):  # on the first interval never tighter than the start's
             tau0 = self.start_torque(X0) if tau0 is None else tau0
-        tlo, thi = fam.bounds(self.times, self.k, tau0, joints=np.arange(m))
+            tlo, thi = tlo.copy(), thi.copy()
+            fam.relax(tlo, thi, tau0, self.first, np.arange(m))
         ctx = {"off": Cx @ X0, "Cu": Cu, "goff": gCx @ X0, "gCu": gCu, "gp": gp,
                "lin": lin or self.linear_blocks(X0, Cx, Cu, gCx[:, 0], gCu[:, 0]),
-               "tlo": tlo.ravel(), "thi": thi.ravel(),
-               "tlab": [("torque", j, t) for t in self.times for j in range(m)]}  # fmt: skip
+               "tlo": tlo.ravel(), "thi": thi.ravel(), "tlab": list(self.tlab)}  # fmt: skip
         if f.n_dist:
             # a margin at the points (1 mm + 10 % of the clearance), as the limits have theirs:
             # the exact distance dips between constraint points; the dense check uses the
