@@ -101,9 +101,10 @@ class SqpBackend:
         nonlinear blocks' Jacobians are None (line-search trial points)."""
         k, m, P, f = self.k, self.m, self.P, self.function
         U = x.reshape(k, m)
-        D = ctx["off"] + np.einsum("rpi,ij->rpj", ctx["Cu"], U)
-        DG = ctx["goff"] + np.einsum("rgi,ij->rgj", ctx["gCu"], U)
-        tau, dtau, dist, ddist, e, de, loss = f.evaluate(D, DG[:2], ctx["gp"], jac)
+        # the point states (q, q̇, q̈) and the goal states (q, q̇): the orders the rows read
+        D = ctx["off"][:3] + np.einsum("rpi,ij->rpj", ctx["Cu"][:3], U)
+        DG = ctx["goff"][:2] + np.einsum("rgi,ij->rgj", ctx["gCu"][:2], U)
+        tau, dtau, dist, ddist, e, de, loss = f.evaluate(D, DG, ctx["gp"], jac)
         lin = ctx["lin"]
         out = [Block("linear limits", lin[0] @ x + lin[1], lin[0], lin[2], lin[3], lin[4])]
         Jt = Jd = Je = None
@@ -131,8 +132,8 @@ class SqpBackend:
                              np.zeros(P * npr), f.path_labels))  # fmt: skip
         out.append(Block("goal", e, Je, f.end_lo, f.end_hi, f.goal_labels))
         if jac and "dCu" in ctx:  # free time (solvers/free_time.py): every row's ∂/∂T at fixed W
-            dD = ctx["doff"] + np.einsum("rpi,ij->rpj", ctx["dCu"], U)
-            dDG = ctx["dgoff"] + np.einsum("rgi,ij->rgj", ctx["dgCu"], U)
+            dD = ctx["doff"][:3] + np.einsum("rpi,ij->rpj", ctx["dCu"][:3], U)
+            dDG = ctx["dgoff"][:2] + np.einsum("rgi,ij->rgj", ctx["dgCu"][:2], U)
             cols = [ctx["dlin"][0] @ x + ctx["dlin"][1],
                     np.einsum("prja,rpj->pa", dtau.reshape(P, 3, m, m), dD[:3]).ravel()]
             if f.n_dist:
@@ -153,7 +154,7 @@ class SqpBackend:
             return 0.0  # type: ignore[return-value]
         k, m, G = self.k, self.m, len(self.goals)
         U = x.reshape(k, m)
-        DG = ctx["goff"] + np.einsum("rgi,ij->rgj", ctx["gCu"], U)
+        DG = ctx["goff"][:2] + np.einsum("rgi,ij->rgj", ctx["gCu"][:2], U)
         Hz = np.asarray(self.function.goal_hess(DG[0].T, DG[1].T, ctx["gp"], lam_goal))
         Hz = curvature.psd_part(Hz) if project else 0.5 * (Hz + Hz.T)
         Z = np.zeros((2 * m * G, k * m))
@@ -240,6 +241,7 @@ class SqpBackend:
             opts = dataclasses.replace(opts, max_iter=opts.max_iter if max_iter is None
                                        else max_iter, max_elastic=max_elastic)  # fmt: skip
         paper = self.spec.formulation == "paper"
+        reg = GN_REG * np.eye(k * m)
 
         def evaluate(x, jac=True, lam=None, exact=False):
             blocks, loss = self.blocks(x, ctx, jac)
@@ -251,8 +253,7 @@ class SqpBackend:
             if paper:
                 if not jac:
                     return float(r @ r), None, None, g, None, float(loss[0])
-                return (float(r @ r), 2 * Jr.T @ r, 2 * Jr.T @ Jr + GN_REG * np.eye(k * m),
-                        g, J, float(loss[0]))  # fmt: skip
+                return float(r @ r), 2 * Jr.T @ r, 2 * Jr.T @ Jr + reg, g, J, float(loss[0])
             f, grad, Hq = self.reach_objective.evaluate(x, ctx, jac)
             if lam is not None and jac:
                 Hx = None

@@ -104,9 +104,9 @@ def violation(g, lo, hi) -> np.ndarray:
     return np.maximum(0.0, np.maximum(g - hi, lo - g))
 
 
-def _qp(H, c, J, blo, bhi, eq, tol):
-    """min ½dᵀHd + cᵀd s.t. blo <= J d <= bhi (rows eq are equalities); (d, λ, exitflag)."""
-    sense = np.where(eq, 5, 0).astype(np.int32)
+def _qp(H, c, J, blo, bhi, sense, tol):
+    """min ½dᵀHd + cᵀd s.t. blo <= J d <= bhi (``sense``: DAQP's row kinds, 5 equalities, 0
+    inequalities); (d, λ, exitflag)."""
     up = np.where(np.isfinite(bhi), bhi, BIG)
     lo = np.where(np.isfinite(blo), blo, -BIG)
     d, _, flag, info = daqp.solve(H, c, np.ascontiguousarray(J), up, lo, sense,
@@ -141,8 +141,11 @@ def solve(evaluate, x0, lo, hi, opts: Options | None = None,
     o = opts or Options()
     x = np.array(x0, dtype=float)
     eq = lo == hi
+    sense = np.where(eq, 5, 0).astype(np.int32)
     rng = np.where(np.isfinite(hi - lo), hi - lo, 1.0)
+    near_hi, near_lo = hi - o.screen * rng, lo + o.screen * rng
     f, grad, H, g, J, loss = evaluate(x)
+    viol = violation(g, lo, hi)  # always that of the current g
     history, mu, elastic = [], 0.0, 0
     objectives: list[float] = []
     violations: list[float] = []
@@ -150,19 +153,19 @@ def solve(evaluate, x0, lo, hi, opts: Options | None = None,
     def record():
         history.append(loss)
         objectives.append(f)
-        violations.append(float(violation(g, lo, hi).max(initial=0.0)))
+        violations.append(float(viol.max(initial=0.0)))
 
     status, message = "max_iter", "iteration limit reached"
     it = 0
     newton = False
     for it in range(1, o.max_iter + 1):
-        viol = violation(g, lo, hi)
+        vmax, vsum = float(viol.max(initial=0.0)), float(viol.sum())
         # row screening: equalities, violated rows and inequalities near a bound
-        near = eq | (viol > 0) | (g > hi - o.screen * rng) | (g < lo + o.screen * rng)
+        near = eq | (viol > 0) | (g > near_hi) | (g < near_lo)
         keep = np.flatnonzero(near)
         blo, bhi = lo - g, hi - g
         for _ in range(o.screen_rounds):
-            d, lam_k, flag = _qp(H, grad, J[keep], blo[keep], bhi[keep], eq[keep],
+            d, lam_k, flag = _qp(H, grad, J[keep], blo[keep], bhi[keep], sense[keep],
                                  QP_PRIMAL_TOL)
             if flag not in (1, 2):
                 break
@@ -177,7 +180,7 @@ def solve(evaluate, x0, lo, hi, opts: Options | None = None,
         if flag in (1, 2):
             lam[keep] = lam_k
             mu = max(mu, o.mu_factor * float(np.max(np.abs(lam), initial=0.0)) + o.mu_floor)
-            dphi = float(grad @ d) - mu * float(viol.sum())
+            dphi = float(grad @ d) - mu * vsum
         else:  # infeasible (or failed) linearisation: elastic mode on the screened rows
             elastic += 1
             if o.max_elastic and elastic > o.max_elastic:
@@ -195,10 +198,10 @@ def solve(evaluate, x0, lo, hi, opts: Options | None = None,
                              o.mu_factor * float(np.max(np.abs(lam))) + o.mu_floor))
             lin = violation(g + J @ d, lo, hi).sum()
             dphi = float(grad @ d + 0.5 * d @ H @ d) - mu * float(viol.sum() - lin)
-        phi = f + mu * float(viol.sum())
+        phi = f + mu * vsum
         step = float(np.max(np.abs(d), initial=0.0))
         row = (it, x, f, viol, step, keep, lam, elastic_step)  # what the trace records
-        if viol.max(initial=0.0) <= o.tol_feas and (
+        if vmax <= o.tol_feas and (
             step <= o.tol_step * (1 + float(np.max(np.abs(x)))) or f <= o.tol_f
         ):
             _note(trace, row, 0.0)
@@ -207,6 +210,7 @@ def solve(evaluate, x0, lo, hi, opts: Options | None = None,
                 # valley its step understates the distance to the solution; Newton's confirms
                 newton = True
                 f, grad, H, g, J, loss = evaluate(x, lam=lam, exact=True)
+                viol = violation(g, lo, hi)
                 continue
             status, message = "converged", "step and constraint violation below tolerance"
             record()
@@ -216,13 +220,14 @@ def solve(evaluate, x0, lo, hi, opts: Options | None = None,
         for _ in range(o.max_backtracks):
             xt = x + alpha * d
             ft, _, _, gt, _, _ = evaluate(xt, jac=False)
-            phit = ft + mu * float(violation(gt, lo, hi).sum())
+            vt = violation(gt, lo, hi)
+            phit = ft + mu * float(vt.sum())
             if np.isfinite(phit) and phit <= phi + o.armijo * alpha * min(dphi, 0.0):
                 accepted = True
                 break
             alpha *= 0.5
         if not accepted:
-            if viol.max(initial=0.0) <= o.tol_feas and step <= o.tiny_step * (
+            if vmax <= o.tol_feas and step <= o.tiny_step * (
                     1 + np.max(np.abs(x))):  # fmt: skip
                 status, message = "converged", "no merit decrease along a tiny step"
             else:
@@ -230,7 +235,7 @@ def solve(evaluate, x0, lo, hi, opts: Options | None = None,
             _note(trace, row, 0.0)
             record()
             break
-        if viol.max(initial=0.0) <= o.tol_feas and alpha * step <= o.tol_step * (
+        if vmax <= o.tol_feas and alpha * step <= o.tol_step * (
                 1 + float(np.max(np.abs(x)))):  # fmt: skip
             _note(trace, row, alpha)
             # feasible, and the merit accepts only a step at rounding level: on redundant
@@ -241,17 +246,17 @@ def solve(evaluate, x0, lo, hi, opts: Options | None = None,
             break
         if o.verbose:
             print(
-                f"{it:3d} f {f:.6e} viol {viol.max(initial=0):.1e} |d| {step:.1e}"
+                f"{it:3d} f {f:.6e} viol {vmax:.1e} |d| {step:.1e}"
                 f" alpha {alpha:.3g} mu {mu:.2e} rows {keep.size} flag {flag}"
             )
         _note(trace, row, alpha)
         x = xt
         if o.curvature and o.newton_feas:
-            newton = newton or (alpha == 1.0
-                                and violation(gt, lo, hi).max(initial=0.0) <= o.newton_feas)
+            newton = newton or (alpha == 1.0 and vt.max(initial=0.0) <= o.newton_feas)
             f, grad, H, g, J, loss = evaluate(x, lam=lam, exact=newton)
         else:
             f, grad, H, g, J, loss = evaluate(x, lam=lam) if o.curvature else evaluate(x)
+        viol = violation(g, lo, hi)
         record()
         w = o.stall_window
         if (o.f_stall and len(objectives) > w and violations[-1] <= o.stall_feas

@@ -120,8 +120,9 @@ class SqpFunction:
             self.fn_val = ca.external("sqp_nl_val", str(self.library))
         nd, npr = self.n_dist, self.n_path
         # the buffers (column-major casadi = row-major numpy of the transposed shape)
-        self._in = [np.zeros((P, m)) for _ in range(3)] + [np.zeros((G, m)), np.zeros((G, m)),
-                                                            np.zeros(GP.numel())]  # fmt: skip
+        # (q, q̇, q̈) at the points and (q, q̇) at the goals each one array: one copy per call
+        self._D, self._DG = np.zeros((3, P, m)), np.zeros((2, G, m))
+        self._in = [*self._D, *self._DG, np.zeros(GP.numel())]
         full = [np.zeros((P, m)), np.zeros((P, 3 * m, m))]
         if nd:
             full += [np.zeros((P, nd)), np.zeros((P, m, nd))]
@@ -145,10 +146,8 @@ class SqpFunction:
         their ∂/∂[q_g…; q̇_g…] (2mG, ne) and the stage-1 loss (without jac: Jacobians None);
         the path rows (P, npr) and their ∂/∂[q; q̇; q̈] (P, 3m, npr) are left in
         :attr:`path_out` (None without paths)."""
-        for i in range(3):
-            self._in[i][...] = D[i]
-        self._in[3][...] = DG[0]
-        self._in[4][...] = DG[1]
+        self._D[...] = D[:3]
+        self._DG[...] = DG[:2]
         self._in[5][...] = gp
         self._evals[0 if jac else 1][1]()
         o = self._out
