@@ -25,7 +25,7 @@ from ..task.goal import GoalSpec
 from . import curvature, sqp_core
 from .base import SolveReport
 from .linear_rows import Block, LinearRows
-from .sqp_function import SqpFunction
+from .sqp_function import Buffered, SqpFunction
 from .sqp_objective import SmoothnessObjective
 
 #: Gauss–Newton's Hessian 2JᵀJ + GN_REG·I on the "paper" residual (JᵀJ is singular: fewer
@@ -89,6 +89,8 @@ class SqpBackend:
         self.torque_bounds = self.torque.bounds(self.times, self.k, joints=np.arange(self.m))
         self.first = rules.first_interval(self.times, self.k)
         self.tlab = [("torque", j, t) for t in self.times for j in range(self.m)]
+        self._tau = Buffered(robot.symbolic["inverse_dynamics"])
+        self._last_ctx: tuple[bytes, dict] | None = None
         self.build_time = time.perf_counter() - t0
 
     # ---- one solve ----------------------------------------------------------------------------
@@ -155,34 +157,42 @@ class SqpBackend:
         k, m, G = self.k, self.m, len(self.goals)
         U = x.reshape(k, m)
         DG = ctx["goff"][:2] + np.einsum("rgi,ij->rgj", ctx["gCu"][:2], U)
-        Hz = np.asarray(self.function.goal_hess(DG[0].T, DG[1].T, ctx["gp"], lam_goal))
+        Hz = self.function.goal_curvature(DG, ctx["gp"], lam_goal)
         Hz = curvature.psd_part(Hz) if project else 0.5 * (Hz + Hz.T)
-        Z = np.zeros((2 * m * G, k * m))
-        for r in range(2):
-            for g in range(G):
-                for j in range(m):
-                    Z[r * m * G + g * m + j, j::m] = ctx["gCu"][r, g]
+        Z = ctx.get("Z")
+        if Z is None:  # the goal states' map, row (r, g, j), column (i, j): gCu[r, g, i]
+            Z = ctx["Z"] = np.zeros((2 * m * G, k * m))
+            Z5 = Z.reshape(2, G, m, k, m)
+            for j in range(m):
+                Z5[:, :, j, :, j] = ctx["gCu"][:2]
         return Z.T @ Hz @ Z
 
     def _ctx(self, p):
         """The per-call maps for parameters p: point maps, goal-time maps, linear rows, the
-        quadratic."""
+        quadratic; the last p's are kept (stage 1's seeded trials, the reach attempts from
+        several seeds solve at the same p; nothing writes to them but :meth:`_goal_curvature`'s
+        own map)."""
+        p = np.array(p, float)  # a copy: the kept maps may be views into it
+        key = p.tobytes()
+        if self._last_ctx is not None and self._last_ctx[0] == key:
+            return self._last_ctx[1]
         n, k = self.n, self.k
-        X0, gp, times, T = self.unpack(np.asarray(p, float))
+        X0, gp, times, T = self.unpack(p)
         dt = T / k
         Cx, Cu = point_maps(n, k, dt, self.fracs)
         gCx, gCu = time_maps(n, k, dt, np.r_[T, times])  # the final goal first, then vias
         ctx = self.maps_ctx(X0, gp, Cx, Cu, gCx, gCu)
-        if self.spec.formulation == "paper":
-            return ctx
-        return ctx | self.reach_objective.context(X0, dt)
+        if self.spec.formulation != "paper":
+            ctx |= self.reach_objective.context(X0, dt)
+        self._last_ctx = (key, ctx)
+        return ctx
 
     def start_torque(self, X0) -> np.ndarray:
         """τ at the start state X0 (order, dof): the robot's CasADi RNEA (~0.1 ms; the numpy
         one takes ~1 ms, once per solve)."""
         z = np.zeros(self.m)
-        return np.asarray(self.robot.symbolic["inverse_dynamics"](
-            X0[0], X0[1] if self.n >= 2 else z, X0[2] if self.n >= 3 else z)).ravel()
+        tau = self._tau(X0[0], X0[1] if self.n >= 2 else z, X0[2] if self.n >= 3 else z)
+        return tau[0].ravel()
 
     def maps_ctx(self, X0, gp, Cx, Cu, gCx, gCu, lin=None, tau0=None) -> dict:
         """The rows' context from the point maps (Cx, Cu) and the goal-time maps (gCx, gCu):

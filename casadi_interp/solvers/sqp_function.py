@@ -18,6 +18,30 @@ from ..nlp import rules
 from ..task import path_rows
 
 
+class Buffered:
+    """A CasADi Function evaluated through ``Function.buffer()`` into preallocated numpy arrays
+    (no DM conversions: ~10x less overhead than a call on small inputs); dense inputs and
+    outputs, each numpy array the transposed shape of its column-major matrix."""
+
+    def __init__(self, fn: ca.Function):
+        self.fn = fn
+        self._in = [np.zeros(fn.size_in(i)[::-1]) for i in range(fn.n_in())]
+        self._out = [np.zeros(fn.size_out(i)[::-1]) for i in range(fn.n_out())]
+        self._buf, self._eval = fn.buffer()  # the buffer must outlive its evaluator
+        # (CasADi's stubs want a size too; its SWIG takes the buffer's own)
+        for i, a in enumerate(self._in):
+            self._buf.set_arg(i, memoryview(a))  # type: ignore[call-arg, arg-type]
+        for i, a in enumerate(self._out):
+            self._buf.set_res(i, memoryview(a))  # type: ignore[call-arg, arg-type]
+
+    def __call__(self, *args) -> list[np.ndarray]:
+        """The outputs (copies) at ``args``, each (transposed) shaped as its buffer."""
+        for a, x in zip(self._in, args):
+            a[...] = x
+        self._eval()
+        return [a.copy() for a in self._out]
+
+
 class SqpFunction:
     """The nonlinear rows of one problem structure (``robot``, ``spec``, its ``goals``,
     ``collision`` and ``paths`` rows, ``n_obstacle`` obstacle numbers) at the constraint points
@@ -88,6 +112,7 @@ class SqpFunction:
         lam_goal = ca.SX.sym("lam", rows_v.numel())
         self.goal_hess = ca.Function("goal_hess", [QG, QDG, GP, lam_goal],
                                      [ca.densify(ca.hessian(ca.dot(lam_goal, rows_v), dq)[0])])
+        self._goal_hess = Buffered(self.goal_hess)
         goal_fn = ca.Function("goal", [QG, QDG, GP],
                               [rows_v, ca.densify(ca.jacobian(rows_v, dq)),
                                ca.sumsqr(resid_v)])  # fmt: skip
@@ -139,6 +164,11 @@ class SqpFunction:
             for i, a in enumerate(outs_):
                 buf.set_res(i, memoryview(a))
             self._evals.append((buf, ev))  # the buffer must outlive its evaluator
+
+    def goal_curvature(self, DG, gp, lam) -> np.ndarray:
+        """λᵀ∇²c of the goal rows over [vec(q_g…); vec(q̇_g…)] at the goal states DG (2, G, m)
+        (:attr:`goal_hess` through a buffer)."""
+        return self._goal_hess(DG[0], DG[1], gp, lam)[0].T
 
     def evaluate(self, D, DG, gp, jac=True):
         """At the point derivatives D and the goal states DG: torques/τ_max (P, m) and their

@@ -19,6 +19,7 @@ class SmoothnessObjective:
     def __init__(self, robot, spec):
         self.spec, self.robot = spec, robot
         self.n, self.k, self.m = spec.order, spec.intervals, robot.dof
+        self._hessian: tuple[float, np.ndarray] | None = None  # the last dt's
         if spec.smoothness == "torque":  # the objective's torques at the nodes
             m = self.m
             q, qd, qdd = (ca.SX.sym(nm, m) for nm in ("q", "qd", "qdd"))
@@ -38,7 +39,9 @@ class SmoothnessObjective:
             Cxn, Cun = point_maps(n, k, dt, nodes)
             return {"tquad": (Cxn @ X0, Cun, np.tile(weights * dt, k))}
         ox, Gq, W = quadratic_objective(self.spec, X0, dt)
-        return {"quad": (ox, Gq, W, np.kron(2 * Gq.T @ (W[:, None] * Gq), np.eye(m)))}
+        if self._hessian is None or self._hessian[0] != dt:  # the Hessian depends on dt only
+            self._hessian = (dt, np.kron(2 * Gq.T @ (W[:, None] * Gq), np.eye(m)))
+        return {"quad": (ox, Gq, W, self._hessian[1])}
 
     def evaluate(self, x, ctx, jac: bool = True):
         """(S, ∇S, Hessian) at x (vec U) with the maps of :meth:`context` (without jac: the
