@@ -162,7 +162,7 @@ def solve(evaluate, x0, lo, hi, opts: Options | None = None,
         vmax, vsum = float(viol.max(initial=0.0)), float(viol.sum())
         # row screening: equalities, violated rows and inequalities near a bound
         near = eq | (viol > 0) | (g > near_hi) | (g < near_lo)
-        keep = np.flatnonzero(near)
+        keep = near.nonzero()[0]
         blo, bhi = lo - g, hi - g
         for _ in range(o.screen_rounds):
             d, lam_k, flag = _qp(H, grad, J[keep], blo[keep], bhi[keep], sense[keep],
@@ -171,15 +171,16 @@ def solve(evaluate, x0, lo, hi, opts: Options | None = None,
                 break
             pred = violation(J @ d, blo, bhi)  # rows the step would break
             pred[keep] = 0.0
-            extra = np.flatnonzero(pred > o.screen_break)
+            extra = (pred > o.screen_break).nonzero()[0]
             if extra.size == 0:
                 break
-            keep = np.union1d(keep, extra)
+            near[extra] = True  # the union, sorted: extra and keep are disjoint
+            keep = near.nonzero()[0]
         lam = np.zeros(g.size)
         elastic_step = flag not in (1, 2)
         if flag in (1, 2):
             lam[keep] = lam_k
-            mu = max(mu, o.mu_factor * float(np.max(np.abs(lam), initial=0.0)) + o.mu_floor)
+            mu = max(mu, o.mu_factor * float(np.abs(lam).max(initial=0.0)) + o.mu_floor)
             dphi = float(grad @ d) - mu * vsum
         else:  # infeasible (or failed) linearisation: elastic mode on the screened rows
             elastic += 1
@@ -195,14 +196,14 @@ def solve(evaluate, x0, lo, hi, opts: Options | None = None,
             lam = np.zeros(g.size)
             lam[keep] = lam_k
             mu = max(mu, min(o.elastic_penalty,
-                             o.mu_factor * float(np.max(np.abs(lam))) + o.mu_floor))
+                             o.mu_factor * float(np.abs(lam).max()) + o.mu_floor))
             lin = violation(g + J @ d, lo, hi).sum()
             dphi = float(grad @ d + 0.5 * d @ H @ d) - mu * float(viol.sum() - lin)
         phi = f + mu * vsum
-        step = float(np.max(np.abs(d), initial=0.0))
+        step = float(np.abs(d).max(initial=0.0))
         row = (it, x, f, viol, step, keep, lam, elastic_step)  # what the trace records
         if vmax <= o.tol_feas and (
-            step <= o.tol_step * (1 + float(np.max(np.abs(x)))) or f <= o.tol_f
+            step <= o.tol_step * (1 + float(np.abs(x).max())) or f <= o.tol_f
         ):
             _note(trace, row, 0.0)
             if o.curvature and o.newton_feas and not newton and not f <= o.tol_f:
@@ -228,7 +229,7 @@ def solve(evaluate, x0, lo, hi, opts: Options | None = None,
             alpha *= 0.5
         if not accepted:
             if vmax <= o.tol_feas and step <= o.tiny_step * (
-                    1 + np.max(np.abs(x))):  # fmt: skip
+                    1 + np.abs(x).max()):  # fmt: skip
                 status, message = "converged", "no merit decrease along a tiny step"
             else:
                 status, message = "line_search_failed", f"no ℓ1-merit decrease (μ = {mu:.3g})"
@@ -236,7 +237,7 @@ def solve(evaluate, x0, lo, hi, opts: Options | None = None,
             record()
             break
         if vmax <= o.tol_feas and alpha * step <= o.tol_step * (
-                1 + float(np.max(np.abs(x)))):  # fmt: skip
+                1 + float(np.abs(x).max())):  # fmt: skip
             _note(trace, row, alpha)
             # feasible, and the merit accepts only a step at rounding level: on redundant
             # arms the search otherwise ran to max_iter at α ~ 1e-9 (7 joints: 100 iterations
