@@ -46,6 +46,7 @@ class LinearRows:
             labs += [(f"end derivative {r}", j, 1.0) for j in range(self.m)]
         self.labels = labs
         self._scatter: dict[int, list] = {}  # intervals k -> each family's flat G indices
+        self._G: tuple | None = None  # the last read-only maps' (Cu, CuT's owner, G)
 
     def scatter(self, k: int) -> list:
         """Each family's flat indices into G (rows, k·m) of its entries G4[p, jj, i, J[jj]] in
@@ -61,17 +62,34 @@ class LinearRows:
             self._scatter[k] = hit
         return hit
 
-    def __call__(self, X0, Cx, Cu, CxT, CuT, labels: bool = True):
-        """See :func:`linear_rows`."""
-        n, P, m, k = self.n, self.P, self.m, Cu.shape[-1]
+    def jacobian(self, Cu, CuT) -> np.ndarray:
+        """G of :func:`linear_rows` (it depends on the maps only); kept, read-only, while the
+        maps are the same read-only arrays (:func:`~casadi_interp.motion.integrator.point_maps`
+        caches its own: every solve at one duration)."""
+        owner = CuT if CuT.base is None else CuT.base
+        hit = self._G
+        if hit is not None and hit[0] is Cu and hit[1] is owner:
+            return hit[2]
+        P, m, k = self.P, self.m, Cu.shape[-1]
         rows = sum(P * J.size for J in self.joints)
         G = np.zeros((rows + m * len(self.smooth), k * m))
         Gf = G.reshape(-1)
+        for fam, J, idx in zip(self.families, self.joints, self.scatter(k)):
+            Gf[idx] = (Cu[fam.order][None] / fam.scale[J][:, None, None]).ravel()
+        for i, r in enumerate(self.smooth):
+            G[rows + i * m: rows + (i + 1) * m] = np.kron(CuT[r], np.eye(m))
+        if _immutable(Cu) and _immutable(owner):
+            G.setflags(write=False)
+            self._G = (Cu, owner, G)
+        return G
+
+    def __call__(self, X0, Cx, Cu, CxT, CuT, labels: bool = True):
+        """See :func:`linear_rows`."""
+        n, m = self.n, self.m
+        G = self.jacobian(Cu, CuT)
         c, lo, hi = [], [], []
-        for fam, J, (lo_t, hi_t), idx in zip(self.families, self.joints, self.bounds,
-                                              self.scatter(k)):  # fmt: skip
+        for fam, J, (lo_t, hi_t) in zip(self.families, self.joints, self.bounds):
             r, s = fam.order, fam.scale
-            Gf[idx] = (Cu[r][None] / s[J][:, None, None]).ravel()
             c.append(((Cx[r] @ X0)[:, J] / s[J]).ravel())
             lo_p, hi_p = lo_t, hi_t
             if r < n:  # on the first interval never tighter than the start's own value
@@ -79,13 +97,19 @@ class LinearRows:
                 fam.relax(lo_p, hi_p, X0[r], self.first, J)
             lo.append(lo_p.ravel())
             hi.append(hi_p.ravel())
-        for i, r in enumerate(self.smooth):
-            G[rows + i * m: rows + (i + 1) * m] = np.kron(CuT[r], np.eye(m))
+        for r in self.smooth:
             c.append((CxT[r] @ X0).ravel())
             lo.append(np.zeros(m))
             hi.append(np.zeros(m))
         return G, np.concatenate(c), np.concatenate(lo), np.concatenate(hi), (
             list(self.labels) if labels else [])
+
+
+def _immutable(a: np.ndarray) -> bool:
+    """Whether nothing can write to a's data (it and its owner are read-only)."""
+    b = a.base
+    return not a.flags.writeable and (b is None or isinstance(b, np.ndarray)
+                                      and not b.flags.writeable)  # fmt: skip
 
 
 def linear_rows(limits, spec, times, end: str, X0, Cx, Cu, CxT, CuT, labels: bool = True):

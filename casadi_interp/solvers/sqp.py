@@ -169,23 +169,21 @@ class SqpBackend:
 
     def _ctx(self, p):
         """The per-call maps for parameters p: point maps, goal-time maps, linear rows, the
-        quadratic; the last p's are kept (stage 1's seeded trials, the reach attempts from
-        several seeds solve at the same p; nothing writes to them but :meth:`_goal_curvature`'s
-        own map)."""
-        p = np.array(p, float)  # a copy: the kept maps may be views into it
-        key = p.tobytes()
-        if self._last_ctx is not None and self._last_ctx[0] == key:
-            return self._last_ctx[1]
+        quadratic. Only the goal numbers aside, they depend on (X0, via times, T): the last
+        such maps are kept (stage 1's seeded trials, the reach attempts from several seeds,
+        every plan from one start in one duration share them; nothing writes to them)."""
         n, k = self.n, self.k
-        X0, gp, times, T = self.unpack(p)
-        dt = T / k
-        Cx, Cu = point_maps(n, k, dt, self.fracs)
-        gCx, gCu = time_maps(n, k, dt, np.r_[T, times])  # the final goal first, then vias
-        ctx = self.maps_ctx(X0, gp, Cx, Cu, gCx, gCu)
-        if self.spec.formulation != "paper":
-            ctx |= self.reach_objective.context(X0, dt)
-        self._last_ctx = (key, ctx)
-        return ctx
+        X0, gp, times, T = self.unpack(np.array(p, float))  # a copy: gp is a view into it
+        key = (X0.tobytes(), times.tobytes(), float(T))
+        if self._last_ctx is None or self._last_ctx[0] != key:
+            dt = T / k
+            Cx, Cu = point_maps(n, k, dt, self.fracs)
+            gCx, gCu = time_maps(n, k, dt, np.r_[T, times])  # the final goal first, then vias
+            ctx = self.maps_ctx(X0, None, Cx, Cu, gCx, gCu)
+            if self.spec.formulation != "paper":
+                ctx |= self.reach_objective.context(X0, dt)
+            self._last_ctx = (key, ctx)
+        return self._last_ctx[1] | {"gp": gp}
 
     def start_torque(self, X0) -> np.ndarray:
         """τ at the start state X0 (order, dof): the robot's CasADi RNEA (~0.1 ms; the numpy
