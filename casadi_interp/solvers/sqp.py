@@ -82,15 +82,14 @@ class SqpBackend:
                                     self.times, compiled)  # fmt: skip
         self.library = self.function.library
         self.reach_objective = SmoothnessObjective(robot, s)
-        # what every solve's rows share: the linear rows' structure, the torque family's
-        # bounds before the first-interval rule, the labels
+        # what every solve shares: the linear rows' structure, the torque bounds, the labels
         self.linear = LinearRows(robot.limits, s, self.times, self.end)
         self.torque = rules.torque_family(robot.limits, s)
         self.torque_bounds = self.torque.bounds(self.times, self.k, joints=np.arange(self.m))
         self.first = rules.first_interval(self.times, self.k)
         self.tlab = [("torque", j, t) for t in self.times for j in range(self.m)]
         self._tau = Buffered(robot.symbolic["inverse_dynamics"])
-        self._last_ctx: tuple[bytes, dict] | None = None
+        self._last_ctx: tuple[tuple, dict] | None = None
         self.build_time = time.perf_counter() - t0
 
     # ---- one solve ----------------------------------------------------------------------------
@@ -98,17 +97,30 @@ class SqpBackend:
         """See :func:`casadi_interp.solvers.linear_rows.linear_rows`."""
         return self.linear(X0, Cx, Cu, CxT, CuT, labels)
 
+    def row_bounds(self, ctx) -> list[tuple]:
+        """(lo, hi, labels) of each of :meth:`blocks`' blocks, in its order (x-free)."""
+        f, lin = self.function, ctx["lin"]
+        out = [lin[2:5], (ctx["tlo"], ctx["thi"], ctx["tlab"])]
+        if f.n_dist:
+            out.append((ctx["dlo"], ctx["dhi"], ctx["dlab"]))
+        if f.n_path:
+            n = self.P * f.n_path
+            out.append((np.full(n, -np.inf), np.zeros(n), f.path_labels))
+        out.append((f.end_lo, f.end_hi, f.goal_labels))
+        return out
+
     def blocks(self, x, ctx, jac=True):
         """Every constraint block at x (vec U); ctx holds the per-call maps. Without jac the
         nonlinear blocks' Jacobians are None (line-search trial points)."""
         k, m, P, f = self.k, self.m, self.P, self.function
+        bounds = iter(self.row_bounds(ctx))
         U = x.reshape(k, m)
         # the point states (q, q̇, q̈) and the goal states (q, q̇): the orders the rows read
         D = ctx["off"][:3] + np.einsum("rpi,ij->rpj", ctx["Cu"][:3], U)
         DG = ctx["goff"][:2] + np.einsum("rgi,ij->rgj", ctx["gCu"][:2], U)
         tau, dtau, dist, ddist, e, de, loss = f.evaluate(D, DG, ctx["gp"], jac)
         lin = ctx["lin"]
-        out = [Block("linear limits", lin[0] @ x + lin[1], lin[0], lin[2], lin[3], lin[4])]
+        out = [Block("linear limits", lin[0] @ x + lin[1], lin[0], *next(bounds))]
         Jt = Jd = Je = None
         if jac:
             Cu = ctx["Cu"]
@@ -120,9 +132,9 @@ class SqpBackend:
             G = len(self.goals)
             dE = de.reshape(2, G, m, -1)  # rows of [vec(QG); vec(QDG)] = (r, g, j)
             Je = np.einsum("rgje,rgi->eij", dE, ctx["gCu"][:2]).reshape(-1, k * m)
-        out.append(Block("torque", tau.ravel(), Jt, ctx["tlo"], ctx["thi"], ctx["tlab"]))
+        out.append(Block("torque", tau.ravel(), Jt, *next(bounds)))
         if f.n_dist:
-            out.append(Block("distance", dist.ravel(), Jd, ctx["dlo"], ctx["dhi"], ctx["dlab"]))
+            out.append(Block("distance", dist.ravel(), Jd, *next(bounds)))
         if f.n_path:
             pv, dpv = f.path_out
             npr = f.n_path
@@ -130,9 +142,8 @@ class SqpBackend:
             if jac:
                 Jp = np.einsum("prja,rpi->paij", dpv.reshape(P, 3, m, npr),
                                ctx["Cu"][:3]).reshape(P * npr, k * m)  # fmt: skip
-            out.append(Block("path", pv.ravel(), Jp, np.full(P * npr, -np.inf),
-                             np.zeros(P * npr), f.path_labels))  # fmt: skip
-        out.append(Block("goal", e, Je, f.end_lo, f.end_hi, f.goal_labels))
+            out.append(Block("path", pv.ravel(), Jp, *next(bounds)))
+        out.append(Block("goal", e, Je, *next(bounds)))
         if jac and "dCu" in ctx:  # free time (solvers/free_time.py): every row's ∂/∂T at fixed W
             dD = ctx["doff"][:3] + np.einsum("rpi,ij->rpj", ctx["dCu"][:3], U)
             dDG = ctx["dgoff"][:2] + np.einsum("rgi,ij->rgj", ctx["dgCu"][:2], U)
@@ -169,9 +180,8 @@ class SqpBackend:
 
     def _ctx(self, p):
         """The per-call maps for parameters p: point maps, goal-time maps, linear rows, the
-        quadratic. Only the goal numbers aside, they depend on (X0, via times, T): the last
-        such maps are kept (stage 1's seeded trials, the reach attempts from several seeds,
-        every plan from one start in one duration share them; nothing writes to them)."""
+        quadratic. The goal numbers aside they depend on (X0, via times, T) only: the last
+        such are kept (stage 1's trials, the reach seeds, plans from one start share them)."""
         n, k = self.n, self.k
         X0, gp, times, T = self.unpack(np.array(p, float))  # a copy: gp is a view into it
         key = (X0.tobytes(), times.tobytes(), float(T))
@@ -186,11 +196,9 @@ class SqpBackend:
         return self._last_ctx[1] | {"gp": gp}
 
     def start_torque(self, X0) -> np.ndarray:
-        """τ at the start state X0 (order, dof): the robot's CasADi RNEA (~0.1 ms; the numpy
-        one takes ~1 ms, once per solve)."""
+        """τ at the start state X0 (order, dof): the robot's CasADi RNEA through a buffer."""
         z = np.zeros(self.m)
-        tau = self._tau(X0[0], X0[1] if self.n >= 2 else z, X0[2] if self.n >= 3 else z)
-        return tau[0].ravel()
+        return self._tau(X0[0], X0[1] if self.n >= 2 else z, X0[2] if self.n >= 3 else z)[0][0]
 
     def maps_ctx(self, X0, gp, Cx, Cu, gCx, gCu, lin=None, tau0=None) -> dict:
         """The rows' context from the point maps (Cx, Cu) and the goal-time maps (gCx, gCu):
@@ -272,12 +280,11 @@ class SqpBackend:
                 Hq = Hx if Hx is not None else Hq + self._goal_curvature(x, ctx, lam[-ne:])
             return f, grad, Hq, g, J, float(loss[0])
 
-        blocks, _ = self.blocks(np.asarray(x0, float), ctx, jac=False)
-        if paper:
-            blocks = blocks[:-1]
-        self.labels = [lab for b in blocks for lab in b.labels]
-        lo = np.concatenate([b.lo for b in blocks])
-        hi = np.concatenate([b.hi for b in blocks])
+        np.asarray(x0, float).reshape(k, m)  # a wrong size raises here, not as a solver error
+        rows = self.row_bounds(ctx)[:-1] if paper else self.row_bounds(ctx)
+        self.labels = [lab for _, _, labels in rows for lab in labels]
+        lo = np.concatenate([b[0] for b in rows])
+        hi = np.concatenate([b[1] for b in rows])
         eq_rows = lo == hi
         try:
             res = sqp_core.solve(evaluate, x0, lo, hi, opts, trace)
