@@ -13,6 +13,7 @@ f + μ Σ viol. Nothing is kept between calls: the same inputs give the same x b
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import daqp
@@ -101,7 +102,8 @@ class Result:
 
 
 def violation(g, lo, hi) -> np.ndarray:
-    return np.maximum(0.0, np.maximum(g - hi, lo - g))
+    v = np.maximum(g - hi, lo - g)
+    return np.maximum(0.0, v, out=v)
 
 
 def _qp(H, c, J, blo, bhi, sense, tol):
@@ -223,7 +225,7 @@ def solve(evaluate, x0, lo, hi, opts: Options | None = None,
             ft, _, _, gt, _, _ = evaluate(xt, jac=False)
             vt = violation(gt, lo, hi)
             phit = ft + mu * float(vt.sum())
-            if np.isfinite(phit) and phit <= phi + o.armijo * alpha * min(dphi, 0.0):
+            if math.isfinite(phit) and phit <= phi + o.armijo * alpha * min(dphi, 0.0):
                 accepted = True
                 break
             alpha *= 0.5
