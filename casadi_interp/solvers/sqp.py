@@ -116,9 +116,8 @@ class SqpBackend:
         bounds = iter(self.row_bounds(ctx))
         U = x.reshape(k, m)
         # the point states (q, q̇, q̈) and the goal states (q, q̇): the orders the rows read
-        D = ctx["off"][:3] + np.einsum("rpi,ij->rpj", ctx["Cu"][:3], U)
-        DG = ctx["goff"][:2] + np.einsum("rgi,ij->rgj", ctx["gCu"][:2], U)
-        tau, dtau, dist, ddist, e, de, loss = f.evaluate(D, DG, ctx["gp"], jac)
+        pts = ctx.get("pts") or f.state_maps(ctx["off"], ctx["Cu"], ctx["goff"], ctx["gCu"])
+        tau, dtau, dist, ddist, e, de, loss = f.evaluate_affine(*pts, U, ctx["gp"], jac)
         lin = ctx["lin"]
         out = [Block("linear limits", lin[0] @ x + lin[1], lin[0], *next(bounds))]
         Jt = Jd = Je = None
@@ -190,6 +189,7 @@ class SqpBackend:
             Cx, Cu = point_maps(n, k, dt, self.fracs)
             gCx, gCu = time_maps(n, k, dt, np.r_[T, times])  # the final goal first, then vias
             ctx = self.maps_ctx(X0, None, Cx, Cu, gCx, gCu)
+            ctx["pts"] = self.function.state_maps(ctx["off"], Cu, ctx["goff"], gCu)
             if self.spec.formulation != "paper":
                 ctx |= self.reach_objective.context(X0, dt)
             self._last_ctx = (key, ctx)

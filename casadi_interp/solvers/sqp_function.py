@@ -145,8 +145,10 @@ class SqpFunction:
             self.fn_val = ca.external("sqp_nl_val", str(self.library))
         nd, npr = self.n_dist, self.n_path
         # the buffers (column-major casadi = row-major numpy of the transposed shape)
-        # (q, q̇, q̈) at the points and (q, q̇) at the goals each one array: one copy per call
-        self._D, self._DG = np.zeros((3, P, m)), np.zeros((2, G, m))
+        # the states, one array: (q, q̇, q̈) at the points, then (q, q̇) at the goals
+        self._states = np.zeros((3 * P + 2 * G, m))
+        self._D = self._states[:3 * P].reshape(3, P, m)
+        self._DG = self._states[3 * P:].reshape(2, G, m)
         self._in = [*self._D, *self._DG, np.zeros(GP.numel())]
         full = [np.zeros((P, m)), np.zeros((P, 3 * m, m))]
         if nd:
@@ -178,6 +180,24 @@ class SqpFunction:
         :attr:`path_out` (None without paths)."""
         self._D[...] = D[:3]
         self._DG[...] = DG[:2]
+        return self._run(gp, jac)
+
+    @staticmethod
+    def state_maps(off, Cu, goff, gCu) -> tuple[np.ndarray, np.ndarray]:
+        """The affine maps (offset, matrix) from U to the states :meth:`evaluate_affine` reads
+        ((q, q̇, q̈) at the points, then (q, q̇) at the goals) from the point maps' offsets and
+        matrices (r, p, ·) and the goal-time maps' (r, g, ·)."""
+        m, k = off.shape[-1], Cu.shape[-1]
+        return (np.concatenate([off[:3].reshape(-1, m), goff[:2].reshape(-1, m)]),
+                np.concatenate([Cu[:3].reshape(-1, k), gCu[:2].reshape(-1, k)]))
+
+    def evaluate_affine(self, off, C, U, gp, jac=True):
+        """:meth:`evaluate` at the states off + C U (:meth:`state_maps`), formed in place."""
+        np.einsum("ai,ij->aj", C, U, out=self._states)
+        self._states += off
+        return self._run(gp, jac)
+
+    def _run(self, gp, jac):
         self._in[5][...] = gp
         self._evals[0 if jac else 1][1]()
         o = self._out
