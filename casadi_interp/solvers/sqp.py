@@ -178,9 +178,9 @@ class SqpBackend:
         return Z.T @ Hz @ Z
 
     def _ctx(self, p):
-        """The per-call maps for parameters p: point maps, goal-time maps, linear rows, the
-        quadratic. The goal numbers aside they depend on (X0, via times, T) only: the last
-        such are kept (stage 1's trials, the reach seeds, plans from one start share them)."""
+        """The per-call maps for p: point and goal-time maps, linear rows, the solve's bounds and
+        labels (stage 1's without its residual), the quadratic. The goal numbers aside they
+        depend on (X0, via times, T) only: the last are kept (trials, seeds, one start share)."""
         n, k = self.n, self.k
         X0, gp, times, T = self.unpack(np.array(p, float))  # a copy: gp is a view into it
         key = (X0.tobytes(), times.tobytes(), float(T))
@@ -190,6 +190,9 @@ class SqpBackend:
             gCx, gCu = time_maps(n, k, dt, np.r_[T, times])  # the final goal first, then vias
             ctx = self.maps_ctx(X0, None, Cx, Cu, gCx, gCu)
             ctx["pts"] = self.function.state_maps(ctx["off"], Cu, ctx["goff"], gCu)
+            rows = self.row_bounds(ctx)[:-1 if self.spec.formulation == "paper" else None]
+            ctx["rows"] = (np.concatenate([b[0] for b in rows]),
+                           np.concatenate([b[1] for b in rows]), [a for b in rows for a in b[2]])
             if self.spec.formulation != "paper":
                 ctx |= self.reach_objective.context(X0, dt)
             self._last_ctx = (key, ctx)
@@ -281,10 +284,7 @@ class SqpBackend:
             return f, grad, Hq, g, J, float(loss[0])
 
         np.asarray(x0, float).reshape(k, m)  # a wrong size raises here, not as a solver error
-        rows = self.row_bounds(ctx)[:-1] if paper else self.row_bounds(ctx)
-        self.labels = [lab for _, _, labels in rows for lab in labels]
-        lo = np.concatenate([b[0] for b in rows])
-        hi = np.concatenate([b[1] for b in rows])
+        lo, hi, self.labels = ctx["rows"]
         eq_rows = lo == hi
         try:
             res = sqp_core.solve(evaluate, x0, lo, hi, opts, trace)
