@@ -268,7 +268,7 @@ class SqpBackend:
                 r, Jr = blocks[-1].value, blocks[-1].jac
                 blocks = blocks[:-1]
             g = np.concatenate([b.value for b in blocks])
-            J = np.vstack([b.jac for b in blocks]) if jac else None
+            J = np.concatenate([b.jac for b in blocks]) if jac else None
             if paper:
                 if not jac:
                     return float(r @ r), None, None, g, None, float(loss[0])
