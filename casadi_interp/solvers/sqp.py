@@ -24,8 +24,8 @@ from ..nlp import rules
 from ..task.goal import GoalSpec
 from . import curvature, sqp_core
 from .base import SolveReport
-from .linear_rows import Block, linear_rows
-from .sqp_function import SqpFunction
+from .linear_rows import Block, LinearRows
+from .sqp_function import Buffered, SqpFunction
 from .sqp_objective import SmoothnessObjective
 
 #: Gauss–Newton's Hessian 2JᵀJ + GN_REG·I on the "paper" residual (JᵀJ is singular: fewer
@@ -82,24 +82,44 @@ class SqpBackend:
                                     self.times, compiled)  # fmt: skip
         self.library = self.function.library
         self.reach_objective = SmoothnessObjective(robot, s)
+        # what every solve shares: the linear rows' structure, the torque bounds, the labels
+        self.linear = LinearRows(robot.limits, s, self.times, self.end)
+        self.torque = rules.torque_family(robot.limits, s)
+        self.torque_bounds = self.torque.bounds(self.times, self.k, joints=np.arange(self.m))
+        self.first = rules.first_interval(self.times, self.k)
+        self.tlab = [("torque", j, t) for t in self.times for j in range(self.m)]
+        self._tau = Buffered(robot.symbolic["inverse_dynamics"])
+        self._last_ctx: tuple[tuple, dict] | None = None
         self.build_time = time.perf_counter() - t0
 
     # ---- one solve ----------------------------------------------------------------------------
     def linear_blocks(self, X0, Cx, Cu, CxT, CuT, labels: bool = True):
         """See :func:`casadi_interp.solvers.linear_rows.linear_rows`."""
-        return linear_rows(self.robot.limits, self.spec, self.times, self.end, X0, Cx, Cu,
-                           CxT, CuT, labels)  # fmt: skip
+        return self.linear(X0, Cx, Cu, CxT, CuT, labels)
+
+    def row_bounds(self, ctx) -> list[tuple]:
+        """(lo, hi, labels) of each of :meth:`blocks`' blocks, in its order (x-free)."""
+        f, lin = self.function, ctx["lin"]
+        out = [lin[2:5], (ctx["tlo"], ctx["thi"], ctx["tlab"])]
+        if f.n_dist:
+            out.append((ctx["dlo"], ctx["dhi"], ctx["dlab"]))
+        if f.n_path:
+            n = self.P * f.n_path
+            out.append((np.full(n, -np.inf), np.zeros(n), f.path_labels))
+        out.append((f.end_lo, f.end_hi, f.goal_labels))
+        return out
 
     def blocks(self, x, ctx, jac=True):
         """Every constraint block at x (vec U); ctx holds the per-call maps. Without jac the
         nonlinear blocks' Jacobians are None (line-search trial points)."""
         k, m, P, f = self.k, self.m, self.P, self.function
+        bounds = iter(self.row_bounds(ctx))
         U = x.reshape(k, m)
-        D = ctx["off"] + np.einsum("rpi,ij->rpj", ctx["Cu"], U)
-        DG = ctx["goff"] + np.einsum("rgi,ij->rgj", ctx["gCu"], U)
-        tau, dtau, dist, ddist, e, de, loss = f.evaluate(D, DG[:2], ctx["gp"], jac)
+        # the point states (q, q̇, q̈) and the goal states (q, q̇): the orders the rows read
+        pts = ctx.get("pts") or f.state_maps(ctx["off"], ctx["Cu"], ctx["goff"], ctx["gCu"])
+        tau, dtau, dist, ddist, e, de, loss = f.evaluate_affine(*pts, U, ctx["gp"], jac)
         lin = ctx["lin"]
-        out = [Block("linear limits", lin[0] @ x + lin[1], lin[0], lin[2], lin[3], lin[4])]
+        out = [Block("linear limits", lin[0] @ x + lin[1], lin[0], *next(bounds))]
         Jt = Jd = Je = None
         if jac:
             Cu = ctx["Cu"]
@@ -111,9 +131,9 @@ class SqpBackend:
             G = len(self.goals)
             dE = de.reshape(2, G, m, -1)  # rows of [vec(QG); vec(QDG)] = (r, g, j)
             Je = np.einsum("rgje,rgi->eij", dE, ctx["gCu"][:2]).reshape(-1, k * m)
-        out.append(Block("torque", tau.ravel(), Jt, ctx["tlo"], ctx["thi"], ctx["tlab"]))
+        out.append(Block("torque", tau.ravel(), Jt, *next(bounds)))
         if f.n_dist:
-            out.append(Block("distance", dist.ravel(), Jd, ctx["dlo"], ctx["dhi"], ctx["dlab"]))
+            out.append(Block("distance", dist.ravel(), Jd, *next(bounds)))
         if f.n_path:
             pv, dpv = f.path_out
             npr = f.n_path
@@ -121,12 +141,11 @@ class SqpBackend:
             if jac:
                 Jp = np.einsum("prja,rpi->paij", dpv.reshape(P, 3, m, npr),
                                ctx["Cu"][:3]).reshape(P * npr, k * m)  # fmt: skip
-            out.append(Block("path", pv.ravel(), Jp, np.full(P * npr, -np.inf),
-                             np.zeros(P * npr), f.path_labels))  # fmt: skip
-        out.append(Block("goal", e, Je, f.end_lo, f.end_hi, f.goal_labels))
+            out.append(Block("path", pv.ravel(), Jp, *next(bounds)))
+        out.append(Block("goal", e, Je, *next(bounds)))
         if jac and "dCu" in ctx:  # free time (solvers/free_time.py): every row's ∂/∂T at fixed W
-            dD = ctx["doff"] + np.einsum("rpi,ij->rpj", ctx["dCu"], U)
-            dDG = ctx["dgoff"] + np.einsum("rgi,ij->rgj", ctx["dgCu"], U)
+            dD = ctx["doff"][:3] + np.einsum("rpi,ij->rpj", ctx["dCu"][:3], U)
+            dDG = ctx["dgoff"][:2] + np.einsum("rgi,ij->rgj", ctx["dgCu"][:2], U)
             cols = [ctx["dlin"][0] @ x + ctx["dlin"][1],
                     np.einsum("prja,rpj->pa", dtau.reshape(P, 3, m, m), dD[:3]).ravel()]
             if f.n_dist:
@@ -147,49 +166,56 @@ class SqpBackend:
             return 0.0  # type: ignore[return-value]
         k, m, G = self.k, self.m, len(self.goals)
         U = x.reshape(k, m)
-        DG = ctx["goff"] + np.einsum("rgi,ij->rgj", ctx["gCu"], U)
-        Hz = np.asarray(self.function.goal_hess(DG[0].T, DG[1].T, ctx["gp"], lam_goal))
+        DG = ctx["goff"][:2] + np.einsum("rgi,ij->rgj", ctx["gCu"][:2], U)
+        Hz = self.function.goal_curvature(DG, ctx["gp"], lam_goal)
         Hz = curvature.psd_part(Hz) if project else 0.5 * (Hz + Hz.T)
-        Z = np.zeros((2 * m * G, k * m))
-        for r in range(2):
-            for g in range(G):
-                for j in range(m):
-                    Z[r * m * G + g * m + j, j::m] = ctx["gCu"][r, g]
+        Z = ctx.get("Z")
+        if Z is None:  # the goal states' map, row (r, g, j), column (i, j): gCu[r, g, i]
+            Z = ctx["Z"] = np.zeros((2 * m * G, k * m))
+            Z5 = Z.reshape(2, G, m, k, m)
+            for j in range(m):
+                Z5[:, :, j, :, j] = ctx["gCu"][:2]
         return Z.T @ Hz @ Z
 
     def _ctx(self, p):
-        """The per-call maps for parameters p: point maps, goal-time maps, linear rows, the
-        quadratic."""
+        """The per-call maps for p: point and goal-time maps, linear rows, the solve's bounds and
+        labels (stage 1's without its residual), the quadratic. The goal numbers aside they
+        depend on (X0, via times, T) only: the last are kept (trials, seeds, one start share)."""
         n, k = self.n, self.k
-        X0, gp, times, T = self.unpack(np.asarray(p, float))
-        dt = T / k
-        Cx, Cu = point_maps(n, k, dt, self.fracs)
-        gCx, gCu = time_maps(n, k, dt, np.r_[T, times])  # the final goal first, then vias
-        ctx = self.maps_ctx(X0, gp, Cx, Cu, gCx, gCu)
-        if self.spec.formulation == "paper":
-            return ctx
-        return ctx | self.reach_objective.context(X0, dt)
+        X0, gp, times, T = self.unpack(np.array(p, float))  # a copy: gp is a view into it
+        key = (X0.tobytes(), times.tobytes(), float(T))
+        if self._last_ctx is None or self._last_ctx[0] != key:
+            dt = T / k
+            Cx, Cu = point_maps(n, k, dt, self.fracs)
+            gCx, gCu = time_maps(n, k, dt, np.r_[T, times])  # the final goal first, then vias
+            ctx = self.maps_ctx(X0, None, Cx, Cu, gCx, gCu)
+            ctx["pts"] = self.function.state_maps(ctx["off"], Cu, ctx["goff"], gCu)
+            rows = self.row_bounds(ctx)[:-1 if self.spec.formulation == "paper" else None]
+            ctx["rows"] = (np.concatenate([b[0] for b in rows]),
+                           np.concatenate([b[1] for b in rows]), [a for b in rows for a in b[2]])
+            if self.spec.formulation != "paper":
+                ctx |= self.reach_objective.context(X0, dt)
+            self._last_ctx = (key, ctx)
+        return self._last_ctx[1] | {"gp": gp}
 
     def start_torque(self, X0) -> np.ndarray:
-        """τ at the start state X0 (order, dof): the robot's CasADi RNEA (~0.1 ms; the numpy
-        one takes ~1 ms, once per solve)."""
+        """τ at the start state X0 (order, dof): the robot's CasADi RNEA through a buffer."""
         z = np.zeros(self.m)
-        return np.asarray(self.robot.symbolic["inverse_dynamics"](
-            X0[0], X0[1] if self.n >= 2 else z, X0[2] if self.n >= 3 else z)).ravel()
+        return self._tau(X0[0], X0[1] if self.n >= 2 else z, X0[2] if self.n >= 3 else z)[0][0]
 
     def maps_ctx(self, X0, gp, Cx, Cu, gCx, gCu, lin=None, tau0=None) -> dict:
         """The rows' context from the point maps (Cx, Cu) and the goal-time maps (gCx, gCu):
         offsets, linear rows (``lin`` if the caller has them), bounds and labels; ``tau0``:
         the start's torques if known (:meth:`start_torque`)."""
-        m, f = self.m, self.function
-        fam = rules.torque_family(self.robot.limits, self.spec)
+        m, f, fam = self.m, self.function, self.torque
+        tlo, thi = self.torque_bounds
         if np.any(np.isfinite(fam.hi)):  # on the first interval never tighter than the start's
             tau0 = self.start_torque(X0) if tau0 is None else tau0
-        tlo, thi = fam.bounds(self.times, self.k, tau0, joints=np.arange(m))
+            tlo, thi = tlo.copy(), thi.copy()
+            fam.relax(tlo, thi, tau0, self.first, np.arange(m))
         ctx = {"off": Cx @ X0, "Cu": Cu, "goff": gCx @ X0, "gCu": gCu, "gp": gp,
                "lin": lin or self.linear_blocks(X0, Cx, Cu, gCx[:, 0], gCu[:, 0]),
-               "tlo": tlo.ravel(), "thi": thi.ravel(),
-               "tlab": [("torque", j, t) for t in self.times for j in range(m)]}  # fmt: skip
+               "tlo": tlo.ravel(), "thi": thi.ravel(), "tlab": list(self.tlab)}  # fmt: skip
         if f.n_dist:
             # a margin at the points (1 mm + 10 % of the clearance), as the limits have theirs:
             # the exact distance dips between constraint points; the dense check uses the
@@ -234,6 +260,7 @@ class SqpBackend:
             opts = dataclasses.replace(opts, max_iter=opts.max_iter if max_iter is None
                                        else max_iter, max_elastic=max_elastic)  # fmt: skip
         paper = self.spec.formulation == "paper"
+        reg = GN_REG * np.eye(k * m)
 
         def evaluate(x, jac=True, lam=None, exact=False):
             blocks, loss = self.blocks(x, ctx, jac)
@@ -241,12 +268,11 @@ class SqpBackend:
                 r, Jr = blocks[-1].value, blocks[-1].jac
                 blocks = blocks[:-1]
             g = np.concatenate([b.value for b in blocks])
-            J = np.vstack([b.jac for b in blocks]) if jac else None
+            J = np.concatenate([b.jac for b in blocks]) if jac else None
             if paper:
                 if not jac:
                     return float(r @ r), None, None, g, None, float(loss[0])
-                return (float(r @ r), 2 * Jr.T @ r, 2 * Jr.T @ Jr + GN_REG * np.eye(k * m),
-                        g, J, float(loss[0]))  # fmt: skip
+                return float(r @ r), 2 * Jr.T @ r, 2 * Jr.T @ Jr + reg, g, J, float(loss[0])
             f, grad, Hq = self.reach_objective.evaluate(x, ctx, jac)
             if lam is not None and jac:
                 Hx = None
@@ -257,12 +283,8 @@ class SqpBackend:
                 Hq = Hx if Hx is not None else Hq + self._goal_curvature(x, ctx, lam[-ne:])
             return f, grad, Hq, g, J, float(loss[0])
 
-        blocks, _ = self.blocks(np.asarray(x0, float), ctx, jac=False)
-        if paper:
-            blocks = blocks[:-1]
-        self.labels = [lab for b in blocks for lab in b.labels]
-        lo = np.concatenate([b.lo for b in blocks])
-        hi = np.concatenate([b.hi for b in blocks])
+        np.asarray(x0, float).reshape(k, m)  # a wrong size raises here, not as a solver error
+        lo, hi, self.labels = ctx["rows"]
         eq_rows = lo == hi
         try:
             res = sqp_core.solve(evaluate, x0, lo, hi, opts, trace)

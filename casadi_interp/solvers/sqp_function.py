@@ -18,6 +18,30 @@ from ..nlp import rules
 from ..task import path_rows
 
 
+class Buffered:
+    """A CasADi Function evaluated through ``Function.buffer()`` into preallocated numpy arrays
+    (no DM conversions: ~10x less overhead than a call on small inputs); dense inputs and
+    outputs, each numpy array the transposed shape of its column-major matrix."""
+
+    def __init__(self, fn: ca.Function):
+        self.fn = fn
+        self._in = [np.zeros(fn.size_in(i)[::-1]) for i in range(fn.n_in())]
+        self._out = [np.zeros(fn.size_out(i)[::-1]) for i in range(fn.n_out())]
+        self._buf, self._eval = fn.buffer()  # the buffer must outlive its evaluator
+        # (CasADi's stubs want a size too; its SWIG takes the buffer's own)
+        for i, a in enumerate(self._in):
+            self._buf.set_arg(i, memoryview(a))  # type: ignore[call-arg, arg-type]
+        for i, a in enumerate(self._out):
+            self._buf.set_res(i, memoryview(a))  # type: ignore[call-arg, arg-type]
+
+    def __call__(self, *args) -> list[np.ndarray]:
+        """The outputs (copies) at ``args``, each (transposed) shaped as its buffer."""
+        for a, x in zip(self._in, args):
+            a[...] = x
+        self._eval()
+        return [a.copy() for a in self._out]
+
+
 class SqpFunction:
     """The nonlinear rows of one problem structure (``robot``, ``spec``, its ``goals``,
     ``collision`` and ``paths`` rows, ``n_obstacle`` obstacle numbers) at the constraint points
@@ -88,6 +112,7 @@ class SqpFunction:
         lam_goal = ca.SX.sym("lam", rows_v.numel())
         self.goal_hess = ca.Function("goal_hess", [QG, QDG, GP, lam_goal],
                                      [ca.densify(ca.hessian(ca.dot(lam_goal, rows_v), dq)[0])])
+        self._goal_hess = Buffered(self.goal_hess)
         goal_fn = ca.Function("goal", [QG, QDG, GP],
                               [rows_v, ca.densify(ca.jacobian(rows_v, dq)),
                                ca.sumsqr(resid_v)])  # fmt: skip
@@ -120,8 +145,11 @@ class SqpFunction:
             self.fn_val = ca.external("sqp_nl_val", str(self.library))
         nd, npr = self.n_dist, self.n_path
         # the buffers (column-major casadi = row-major numpy of the transposed shape)
-        self._in = [np.zeros((P, m)) for _ in range(3)] + [np.zeros((G, m)), np.zeros((G, m)),
-                                                            np.zeros(GP.numel())]  # fmt: skip
+        # the states, one array: (q, q̇, q̈) at the points, then (q, q̇) at the goals
+        self._states = np.zeros((3 * P + 2 * G, m))
+        self._D = self._states[:3 * P].reshape(3, P, m)
+        self._DG = self._states[3 * P:].reshape(2, G, m)
+        self._in = [*self._D, *self._DG, np.zeros(GP.numel())]
         full = [np.zeros((P, m)), np.zeros((P, 3 * m, m))]
         if nd:
             full += [np.zeros((P, nd)), np.zeros((P, m, nd))]
@@ -139,16 +167,37 @@ class SqpFunction:
                 buf.set_res(i, memoryview(a))
             self._evals.append((buf, ev))  # the buffer must outlive its evaluator
 
+    def goal_curvature(self, DG, gp, lam) -> np.ndarray:
+        """λᵀ∇²c of the goal rows over [vec(q_g…); vec(q̇_g…)] at the goal states DG (2, G, m)
+        (:attr:`goal_hess` through a buffer)."""
+        return self._goal_hess(DG[0], DG[1], gp, lam)[0].T
+
     def evaluate(self, D, DG, gp, jac=True):
         """At the point derivatives D and the goal states DG: torques/τ_max (P, m) and their
         ∂/∂[q; q̇; q̈] (P, 3m, m), distance rows (P, nd) and ∂/∂q (P, m, nd) if any, goal rows,
         their ∂/∂[q_g…; q̇_g…] (2mG, ne) and the stage-1 loss (without jac: Jacobians None);
         the path rows (P, npr) and their ∂/∂[q; q̇; q̈] (P, 3m, npr) are left in
         :attr:`path_out` (None without paths)."""
-        for i in range(3):
-            self._in[i][...] = D[i]
-        self._in[3][...] = DG[0]
-        self._in[4][...] = DG[1]
+        self._D[...] = D[:3]
+        self._DG[...] = DG[:2]
+        return self._run(gp, jac)
+
+    @staticmethod
+    def state_maps(off, Cu, goff, gCu) -> tuple[np.ndarray, np.ndarray]:
+        """The affine maps (offset, matrix) from U to the states :meth:`evaluate_affine` reads
+        ((q, q̇, q̈) at the points, then (q, q̇) at the goals) from the point maps' offsets and
+        matrices (r, p, ·) and the goal-time maps' (r, g, ·)."""
+        m, k = off.shape[-1], Cu.shape[-1]
+        return (np.concatenate([off[:3].reshape(-1, m), goff[:2].reshape(-1, m)]),
+                np.concatenate([Cu[:3].reshape(-1, k), gCu[:2].reshape(-1, k)]))
+
+    def evaluate_affine(self, off, C, U, gp, jac=True):
+        """:meth:`evaluate` at the states off + C U (:meth:`state_maps`), formed in place."""
+        np.einsum("ai,ij->aj", C, U, out=self._states)
+        self._states += off
+        return self._run(gp, jac)
+
+    def _run(self, gp, jac):
         self._in[5][...] = gp
         self._evals[0 if jac else 1][1]()
         o = self._out
