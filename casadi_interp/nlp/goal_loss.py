@@ -7,6 +7,7 @@ import numpy as np
 
 from ..motion.integrator import time_maps
 from ..robot.model import Robot
+from ..symbolic.buffered import Buffered
 from ..task.goal import GoalSpec
 from .layout import ParameterLayout
 from .transcription import goal_residual_function
@@ -20,6 +21,7 @@ class GoalLoss:
                  intervals: int):  # fmt: skip
         self.layout, self.intervals = layout, intervals
         self.residual_fn, self.angle_rows = goal_residual_function(robot, goals, layout.n_goal)
+        self._residual = Buffered(self.residual_fn)  # its buffers: one Problem per thread
 
     def __call__(self, x: np.ndarray, p: np.ndarray) -> float:
         n, k, m = self.layout.order, self.intervals, self.layout.dof
@@ -27,7 +29,7 @@ class GoalLoss:
         Cx, Cu = time_maps(n, k, T / k, np.r_[T, times])
         U = np.asarray(x, float).reshape(k, m)
         D = np.einsum("rgc,cj->rgj", Cx, X0) + np.einsum("rgi,ij->rgj", Cu, U)
-        r = np.asarray(self.residual_fn(D[0].T, D[1].T, gp)).ravel()
+        r = self._residual(D[0], D[1], gp)[0].ravel()
         a = self.angle_rows
         r[a] = (r[a] + np.pi) % (2 * np.pi) - np.pi
         return float(r @ r)

@@ -5,11 +5,10 @@ Given (T, X_0) every derivative at every constraint point is affine in the contr
 acceleration/jerk) limits are linear rows and ∫|q^(r)|² is an exact quadratic, both built in
 numpy once per ``solve`` call. Only the torques at the constraint points and the end pose/twist
 are nonlinear: ONE CasADi function per structure returns them and their Jacobians w.r.t. the
-point states (:mod:`.sqp_function`), chained to U here in numpy. The rows are
-generic blocks (:class:`Block`: value, Jacobian in U, bounds, labels) solved by
-:mod:`casadi_interp.solvers.sqp_core`; "reach" minimises the quadratic, "paper" (eq. 12) runs
-Gauss–Newton on the end residual; smoothness "torque" runs Gauss–Newton on Σ w |τ/τ_max|² at
-the quadrature nodes (the objective: :mod:`.sqp_objective`).
+point states (:mod:`.sqp_function`), chained to U here in numpy. The rows are generic blocks
+(:class:`Block`: value, Jacobian in U, bounds, labels) solved by :mod:`.sqp_core`; "reach"
+minimises the quadratic, "paper" (eq. 12) runs Gauss–Newton on the end residual; smoothness
+"torque" runs Gauss–Newton on Σ w |τ/τ_max|² at the quadrature nodes (:mod:`.sqp_objective`).
 """
 
 from __future__ import annotations
@@ -21,11 +20,12 @@ import numpy as np
 
 from ..motion.integrator import point_maps, time_maps
 from ..nlp import rules
+from ..symbolic.buffered import Buffered
 from ..task.goal import GoalSpec
 from . import curvature, sqp_core
 from .base import SolveReport
 from .linear_rows import Block, LinearRows
-from .sqp_function import Buffered, SqpFunction
+from .sqp_function import SqpFunction
 from .sqp_objective import SmoothnessObjective
 
 #: Gauss–Newton's Hessian 2JᵀJ + GN_REG·I on the "paper" residual (JᵀJ is singular: fewer
