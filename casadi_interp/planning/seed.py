@@ -4,6 +4,8 @@ seed (never replace) the NLP."""
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
 from ..motion.integrator import taylor_matrices
@@ -44,8 +46,23 @@ def steer_controls(
     T while minimising Σ ∫ |q^(r)|² (r = jerk by default), from the KKT system of that QP."""
     n, k = order, intervals
     r = min(3, n) if r is None else r
-    dt = duration / k
+    G, Hx, W, Cx, K = _steer_system(n, k, r, duration / k)
     m = start.shape[1]
+    U = np.zeros((k, m))
+    for j in range(m):
+        x0 = start[:, j]
+        g = G.T @ (W * (Hx @ x0))
+        rhs = np.r_[-g, end[:, j] - Cx @ x0]
+        U[:, j] = np.linalg.lstsq(K, rhs, rcond=None)[0][:k]
+    return U
+
+
+@lru_cache(maxsize=64)
+def _steer_system(n: int, k: int, r: int, dt: float) -> tuple[np.ndarray, ...]:
+    """The minimum-∫|q^(r)|² steering's structure for one (order, intervals, r, dt), read-only:
+    the r-th derivative at the Gauss–Legendre nodes of every interval as G u + Hx x0 with the
+    weights W, the end state's map Cx of x0, and the KKT matrix K (the end state's map of u
+    below the weighted quadratic)."""
     A, B = taylor_matrices(n, dt)
     A, B = A[:n], B[:n]
     # state at knot i: Sx[i] @ x0 + Su[i] @ u  (per joint, u = (k,))
@@ -72,10 +89,7 @@ def steer_controls(
     H = G.T @ (W[:, None] * G) + STEER_REG * np.eye(k)
     C, Cx = Su[k], Sx[k]
     K = np.block([[H, C.T], [C, np.zeros((n, n))]])
-    U = np.zeros((k, m))
-    for j in range(m):
-        x0 = start[:, j]
-        g = G.T @ (W * (Hx @ x0))
-        rhs = np.r_[-g, end[:, j] - Cx @ x0]
-        U[:, j] = np.linalg.lstsq(K, rhs, rcond=None)[0][:k]
-    return U
+    out = (G, Hx, W, Cx, K)
+    for a in out:
+        a.setflags(write=False)
+    return out
