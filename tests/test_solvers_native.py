@@ -228,37 +228,16 @@ def test_threads_asking_for_one_structure_load_it_once(monkeypatch):
 
 
 # ---- the C dense check: its own Newton–Euler, judged against Pinocchio and verify.check ----------
-def test_the_dense_checks_newton_euler_is_pinocchios(cplanner, irb120, cache, make_dh_rows,
-                                                      make_transform, make_states):  # fmt: skip
-    """ci_plan_torques (written by hand in the template, not the NLP's CasADi graph) equals
-    Pinocchio's rnea to 1e-9 on 30 random states: the IRB-120, the UR5 from its URDF, and a
-    random DH chain with two prismatic joints, a random base, tool and gravity."""
-    pin = pytest.importorskip("pinocchio")
-    from .oracles import UR5, PinIRB120, pin_dh, pin_q, pin_reduced, pin_v
+def test_the_planners_own_newton_euler_is_pinocchios(cplanner, irb120, make_states):
+    """The compiled planner's ci_plan_torques (its dense check's dynamics,
+    solvers/cplan_dynamics.py; other robots: tests/test_solvers_cplan_dynamics.py) equals
+    Pinocchio's rnea to 1e-9 on 30 random IRB-120 states."""
+    pytest.importorskip("pinocchio")
+    from .oracles import PinIRB120
 
     ref = PinIRB120()
     for q, qd, qdd in make_states(irb120, 30, 1):
         assert np.abs(cplanner.torques(q, qd, qdd) - ref.rnea(q, qd, qdd)).max() <= 1e-9
-    ur5 = ci.load_robot(str(UR5), base="base_link", tip="tool0")
-    model = pin_reduced(UR5, ur5)
-    data = model.createData()
-    pin.framesForwardKinematics(model, data, pin.neutral(model))
-    model.gravity.linear = data.oMf[model.getFrameId("base_link")].rotation @ ur5.gravity
-    planner = native.compiled_planner(ur5, SMALL)
-    for q, qd, qdd in make_states(ur5, 30, 2):
-        want = pin.rnea(model, data, pin_q(model, ur5, q), pin_v(model, ur5, qd),
-                        pin_v(model, ur5, qdd))  # fmt: skip
-        assert np.abs(planner.torques(q, qd, qdd) - want).max() <= 1e-9
-    rows = make_dh_rows(53, n=5, prismatic=(0, 2))
-    base, tool = make_transform(53), make_transform(54)
-    gravity = np.random.default_rng(53).normal(size=3) * 5
-    robot = ci.robot_from_dh("r", rows, "standard", gravity=gravity, base=base, tool=tool)
-    model, _ = pin_dh(rows, "standard", base, tool, gravity)
-    data = model.createData()
-    planner = native.compiled_planner(robot, SMALL)
-    for q, qd, qdd in make_states(robot, 30, 3):
-        want = pin.rnea(model, data, q, qd, qdd)
-        assert np.abs(planner.torques(q, qd, qdd) - want).max() <= 1e-9
 
 
 QUANTITY = {0: "position", 1: "velocity", 2: "torque", 3: "acceleration", 4: "jerk"}

@@ -7,8 +7,8 @@ every task the SQP plans — goals at T and at via times, distance rows, path ro
 once; the sizes, the goal rows' bounds, the distance bound, the smooth end's orders and every
 SQP option are read from the back-ends; the rest — point and goal-time maps, linear rows, the
 jerk quadratic, the chain rule of the rows to U, the SQP loop, the QP, stage 1, nearest turn,
-steer_controls and the dense check with its own Newton–Euler (``ci_plan_torques``, from the
-robot's numbers: :func:`_dynamics_data`; not the NLP's graph) — is the C in ``templates/``.
+steer_controls and the dense check — is the C in ``templates/``, but for the dense check's
+own Newton–Euler (``ci_plan_torques``: :mod:`.cplan_dynamics`, not the NLP's graph).
 Exported files: :mod:`casadi_interp.codegen`; run in this process: :mod:`.native`; the ctypes
 binding of the compiled library: :mod:`.cplan_ctypes`.
 """
@@ -34,6 +34,7 @@ from ..nlp.spec import ProblemSpec, stage1_spec
 from ..task.goal import goal_params
 from ..task.target import Target
 from . import curvature, sqp, sqp_core
+from .cplan_dynamics import torques_source
 from .sqp import SqpBackend
 
 
@@ -182,23 +183,9 @@ def _data(robot, spec: ProblemSpec, fns, bes) -> str:
         _arr("PERTURB", perturb, "[NTRIALS][K * M]"),
         "static const int REVOLUTE[M] = {"
         + ", ".join(str(int(j.kind == "revolute")) for j in robot.joints) + "};",
-        *_dynamics_data(robot),
         *_task_data(robot, spec, bes),
     ]  # fmt: skip
     return "\n".join(lines)
-
-def _dynamics_data(robot) -> list[str]:
-    """The numbers of the dense check's own Newton–Euler (``ci_plan_torques``): per joint its
-    origin's rotation (row-major) and translation, its unit axis, and its link's mass, centre
-    of mass and inertia about it (link frame); the base's acceleration −R_baseᵀ g."""
-    js, ls = robot.joints, robot.links
-    return [_arr("DYN_R", [j.origin[:3, :3].ravel() for j in js], "[M][9]"),
-            _arr("DYN_P", [j.origin[:3, 3] for j in js], "[M][3]"),
-            _arr("DYN_AX", [j.axis for j in js], "[M][3]"),
-            _arr("DYN_MASS", [lk.mass for lk in ls], "[M]"),
-            _arr("DYN_COM", [lk.com for lk in ls], "[M][3]"),
-            _arr("DYN_I", [np.asarray(lk.inertia).ravel() for lk in ls], "[M][9]"),
-            _arr("DYN_A0", -(robot.base[:3, :3].T @ robot.gravity), "[3]")]  # fmt: skip
 
 def _ints(name: str, values) -> str:
     vals = [int(v) for v in values] or [0]  # C99 has no empty arrays
@@ -241,7 +228,8 @@ def planner_sources(robot, spec: ProblemSpec) -> dict[str, str]:
     header = template("casadi_interp_plan.h")
     for key, val in subs.items():
         header = header.replace(key, val)
-    source = template("casadi_interp_plan.c").replace("/*@DATA@*/", _data(robot, spec, fns, bes))
+    source = (template("casadi_interp_plan.c").replace("/*@DATA@*/", _data(robot, spec, fns, bes))
+              .replace("/*@TORQUES@*/", torques_source(robot)))
     with tempfile.TemporaryDirectory() as tmp:
         cg = ca.CodeGenerator("casadi_interp_plan_fns.c", {"with_header": True})
         for f in fns:
