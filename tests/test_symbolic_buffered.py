@@ -5,7 +5,6 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-import casadi_interp as ci
 from casadi_interp.symbolic.buffered import Buffered
 
 
@@ -33,4 +32,3 @@ def test_buffered_robot_dynamics_equal_the_call(irb120):
     ev = Buffered(fn)
     q, qd, qdd = np.random.default_rng(1).normal(size=(3, 6))
     assert np.array_equal(ev(q, qd, qdd)[0].ravel(), np.asarray(fn(q, qd, qdd)).ravel())
-    assert isinstance(irb120, ci.Robot)

@@ -216,15 +216,22 @@ def goals_only(traj, robot, target, ratios: dict[str, float], n_samples: int, *,
     :func:`check` does. For a task without workspace or path constraints."""
     n = traj.order
     names = _cached(_LIMIT_CACHE, (robot.fingerprint, n), lambda: _limit_rows(robot, n))[0]
-    end = traj.state(traj.duration)
-    e = goal_errors_np(robot, target, end[0], end[1] if n >= 2 else traj.controls[-1])
+    end = traj.sample(traj.duration)[0]  # order 1: row 1 is u = q̇
+    e, wp = _goal_part(traj, robot, target, via, end[0], end[1])
+    return Check(violations=(), position_error=e.position, rotation_error=e.rotation,
+                 twist_error=e.twist, max_ratio={nm: float(ratios[nm]) for nm, _ in names},
+                 n_samples=int(n_samples), waypoint_errors=wp)  # fmt: skip
+
+
+def _goal_part(traj, robot, target, via, q_end, qd_end) -> tuple:
+    """(the goal's errors at T from the end state (q_end, qd_end), ((time, errors) per
+    via-point) from ``traj`` at its times), by the numpy FK."""
+    e = goal_errors_np(robot, target, q_end, qd_end)
     wp = []
     for w in via:
         Sw = traj.sample(w.time)[0]
         wp.append((w.time, goal_errors_np(robot, w.target, Sw[0], Sw[1])))
-    return Check(violations=(), position_error=e.position, rotation_error=e.rotation,
-                 twist_error=e.twist, max_ratio={nm: float(ratios[nm]) for nm, _ in names},
-                 n_samples=int(n_samples), waypoint_errors=tuple(wp))  # fmt: skip
+    return e, tuple(wp)
 
 
 def check(traj, robot, target, points_per_interval: int = 50, rate: float = 1000.0, *,
@@ -256,11 +263,8 @@ def check(traj, robot, target, points_per_interval: int = 50, rate: float = 1000
     if paths is not None:
         path_hits, worst = path_check(robot, paths, target, tuple(via), traj.duration, t, D)
         out.extend(path_hits)
-    e = goal_errors_np(robot, target, D[0, :, -1], D[1, :, -1])  # order 1: row 1 is u = q̇
-    wp = []
-    for w in via:
-        Sw = traj.sample(w.time)[0]
-        wp.append((w.time, goal_errors_np(robot, w.target, Sw[0], Sw[1])))
+    # order 1: row 1 is u = q̇
+    e, wp = _goal_part(traj, robot, target, via, D[0, :, -1], D[1, :, -1])
     return Check(
         violations=tuple(out),
         position_error=e.position,
@@ -268,7 +272,7 @@ def check(traj, robot, target, points_per_interval: int = 50, rate: float = 1000
         twist_error=e.twist,
         max_ratio=ratios,
         n_samples=len(t),
-        waypoint_errors=tuple(wp),
+        waypoint_errors=wp,
         clearance=clear,
         paths=worst,
     )

@@ -68,6 +68,11 @@ class Writer:
     def neg(self, a):
         return -a if isinstance(a, float) else self.mul(-1.0, a)
 
+    def sub(self, a, b):
+        if isinstance(b, float) or isinstance(a, float):
+            return self.add(a, self.neg(b))
+        return self._let(f"{a} - {b}")
+
     def sum(self, terms):
         out: float | str = 0.0
         for t in terms:
@@ -78,9 +83,9 @@ class Writer:
         return self.sum(self.mul(x, y) for x, y in zip(a, b))
 
     def cross(self, a, b):
-        return [self.add(self.mul(a[1], b[2]), self.neg(self.mul(a[2], b[1]))),
-                self.add(self.mul(a[2], b[0]), self.neg(self.mul(a[0], b[2]))),
-                self.add(self.mul(a[0], b[1]), self.neg(self.mul(a[1], b[0])))]  # fmt: skip
+        return [self.sub(self.mul(a[1], b[2]), self.mul(a[2], b[1])),
+                self.sub(self.mul(a[2], b[0]), self.mul(a[0], b[2])),
+                self.sub(self.mul(a[0], b[1]), self.mul(a[1], b[0]))]  # fmt: skip
 
     def matvec(self, M, v):
         return [self.dot(M[r], v) for r in range(3)]
