@@ -1,13 +1,24 @@
 """The reach SQP's curvature helpers: the PSD projection is the nearest PSD matrix, and the
 convexified exact Hessian H + ρ JᵀJ is positive definite and gives the same equality-QP step
 as the indefinite H (solved by its KKT system), or None where no ρ can (indefinite on J's
-null space)."""
+null space); the path rows' curvature is their second derivative in U."""
 
 from __future__ import annotations
 
+import sys
+from pathlib import Path
+
 import numpy as np
 
+import casadi_interp as ci
+from casadi_interp.codegen.cplan import task_case
 from casadi_interp.solvers import curvature
+
+BENCH = Path(__file__).resolve().parents[1] / "benchmarks"
+if str(BENCH) not in sys.path:
+    sys.path.insert(0, str(BENCH))
+
+from random_tasks import combined  # noqa: E402
 
 
 def _kkt_step(H, g, J, b):
@@ -52,3 +63,44 @@ def test_convexified_refuses_negative_curvature_on_the_null_space():
     J = np.array([[1.0, 0.0, 0.0]])  # null space: e2, e3, with curvature -1 on e2
     assert curvature.convexified(H, J) is None
     assert not curvature.positive_definite(H)
+
+
+def test_convexified_over_the_active_rows_too():
+    """Negative curvature on the equality rows' null space that an active inequality row
+    removes: with that row in J (as the SQP passes the rows active in the last QP) ρ exists."""
+    H = np.diag([1.0, -1.0, 2.0])
+    eq = np.array([[1.0, 0.0, 0.0]])
+    active = np.array([[0.0, 1.0, 0.0]])
+    assert curvature.convexified(H, eq) is None
+    Hc = curvature.convexified(H, np.vstack([eq, active]))
+    assert Hc is not None and curvature.positive_definite(Hc)
+
+
+def test_path_curvature_is_the_second_derivative_of_the_path_rows_in_u():
+    """curvature.path (the path rows' λᵀ∇²c per point, chained by the point maps) equals
+    central differences of λᵀ J_path(U) — the back-end's own path-row Jacobian — on a line
+    path and a TCP-speed limit, at a random U with random multipliers."""
+    robot = ci.load_robot("irb120")
+    py = ci.Planner(robot, solver="sqp")
+    rng = np.random.default_rng(3)
+    for fam, seed in (("line path", 1), ("tcp speed", 2)):
+        goal, kw = combined(robot, fam, seed)
+        case = task_case(py, goal, 2.0, np.zeros((4, 6)), **kw)
+        be = py._build(case.spec, "sqp").backend
+        fn, p = be.function, case.params(py._build(case.spec, "sqp"))
+        ctx = be._ctx(p)
+        x = 0.3 * rng.standard_normal(be.k * be.m)
+        lam = rng.uniform(0.1, 1.0, fn.P * fn.n_path)
+
+        def grad(xx, be=be, ctx=ctx, lam=lam):
+            path = [b for b in be.blocks(xx, ctx)[0] if b.name == "path"][0]
+            return path.jac.T @ lam
+
+        H = curvature.path(fn, x, ctx, lam)
+        h = 1e-5
+        ref = np.array([(grad(x + h * e) - grad(x - h * e)) / (2 * h)
+                        for e in np.eye(x.size)])  # fmt: skip
+        scale = np.abs(ref).max()
+        assert scale > 1e-3, fam  # the rows bend: the check is not of zeros
+        np.testing.assert_allclose(H, 0.5 * (ref + ref.T), atol=1e-6 * scale, err_msg=fam)
+        assert curvature.path(fn, x, ctx, 0 * lam) == 0.0

@@ -80,6 +80,8 @@ def plan_functions(robot, spec: ProblemSpec, bes=None) -> list[ca.Function]:
         fns += [_renamed(be.function.fn_mx, f"ci_plan_{tag}_nl"),
                 _renamed(be.function.fn_val_mx, f"ci_plan_{tag}_val")]  # fmt: skip
     fns.append(_renamed(bes[1].function.goal_hess, "ci_plan_s2_gh"))
+    if bes[1].function.path_hess is not None:  # the path rows' curvature (Newton steps)
+        fns.append(_renamed(bes[1].function.path_hess, "ci_plan_s2_ph"))
     m = robot.dof
     q, qd, qdd = (ca.SX.sym(n, m) for n in ("q", "qd", "qdd"))
     fns.append(ca.Function("ci_plan_rnea", [q, qd, qdd],

@@ -158,25 +158,6 @@ class SqpBackend:
                 b.jac = np.hstack([b.jac, col[:, None]])
         return out, loss
 
-    def _goal_curvature(self, x, ctx, lam_goal, project: bool = True) -> np.ndarray:
-        """Zᵀ P(λᵀ∇²c) Z in U: the goal rows' Lagrangian curvature over the goal states, mapped
-        by their affine maps Z and projected onto the PSD cone (DAQP needs a convex QP);
-        ``project=False``: Zᵀ (λᵀ∇²c) Z, symmetrised only."""
-        if not np.any(lam_goal):
-            return 0.0  # type: ignore[return-value]
-        k, m, G = self.k, self.m, len(self.goals)
-        U = x.reshape(k, m)
-        DG = ctx["goff"][:2] + np.einsum("rgi,ij->rgj", ctx["gCu"][:2], U)
-        Hz = self.function.goal_curvature(DG, ctx["gp"], lam_goal)
-        Hz = curvature.psd_part(Hz) if project else 0.5 * (Hz + Hz.T)
-        Z = ctx.get("Z")
-        if Z is None:  # the goal states' map, row (r, g, j), column (i, j): gCu[r, g, i]
-            Z = ctx["Z"] = np.zeros((2 * m * G, k * m))
-            Z5 = Z.reshape(2, G, m, k, m)
-            for j in range(m):
-                Z5[:, :, j, :, j] = ctx["gCu"][:2]
-        return Z.T @ Hz @ Z
-
     def _ctx(self, p):
         """The per-call maps for p: point and goal-time maps, linear rows, the solve's bounds and
         labels (stage 1's without its residual), the quadratic. The goal numbers aside they
@@ -276,11 +257,15 @@ class SqpBackend:
             f, grad, Hq = self.reach_objective.evaluate(x, ctx, jac)
             if lam is not None and jac:
                 Hx = None
-                if exact:  # near a solution: Newton's curvature, convex on J_eq's null space
+                fn, lg = self.function, lam[-ne:]
+                if exact:  # near a solution: Newton's curvature (the goal and path rows'),
+                    # convex on the null space of the equality and the active rows
                     Hx = curvature.convexified(
-                        Hq + self._goal_curvature(x, ctx, lam[-ne:], project=False),
-                        J[eq_rows])  # fmt: skip
-                Hq = Hx if Hx is not None else Hq + self._goal_curvature(x, ctx, lam[-ne:])
+                        Hq + curvature.goal(fn, x, ctx, lg, project=False)
+                        + curvature.path(fn, x, ctx, lam[lam.size - ne - fn.P * fn.n_path:
+                                                         lam.size - ne]),
+                        J[eq_rows | (lam != 0)])  # fmt: skip
+                Hq = Hx if Hx is not None else Hq + curvature.goal(fn, x, ctx, lg)
             return f, grad, Hq, g, J, float(loss[0])
 
         np.asarray(x0, float).reshape(k, m)  # a wrong size raises here, not as a solver error

@@ -55,6 +55,10 @@ class SqpFunction:
         if self.n_path:
             pr = path_rows.rows(robot, self.paths, q, qd, qdd, pn)
             outs += [pr, ca.densify(ca.jacobian(pr, z))]
+            lam_p = ca.SX.sym("lam_p", self.n_path)  # their Lagrangian curvature, below
+            path_hess_pt = ca.Function(
+                "path_hess_pt", [q, qd, qdd] + ([pn] if n_pnum else []) + [lam_p],
+                [ca.densify(ca.hessian(ca.dot(lam_p, pr), z)[0])])  # fmt: skip
             self.path_labels = [(lab, -1, t) for t in self.times for lab in self.paths.labels()]
         # the obstacles' numbers only when there are any: CasADi's C for a mapped empty input
         # does not compile (casadi_copy(0, 0, 0 + i*0))
@@ -112,6 +116,15 @@ class SqpFunction:
         fn_val_mx = ca.Function("sqp_nl_val", ins, [*vals, e_v, loss_v])
         self.fn_val = fn_val_mx.expand()
         self.fn_mx, self.fn_val_mx = fn_mx, fn_val_mx  # unexpanded: codegen.cplan's C
+        self.path_hess = None
+        if self.n_path:
+            # the path rows' λᵀ∇²c at every point over its (q, q̇, q̈), (3m, P·3m): with the
+            # goal rows' it makes the Newton steps Newton's where a path row is active (a
+            # line path crawled linearly without it: 80 iterations where 12 do)
+            LP = ca.MX.sym("LP", self.n_path, P)
+            hess = path_hess_pt.map(P)(*PTS[:3], *PTS[3 + bool(n_obs):], LP)
+            self.path_hess = ca.Function("path_hess", [Q, QD, QDD, GPm, LP], [hess])
+            self._path_hess = Buffered(self.path_hess.expand())
         if compiled:  # the same two functions as generated C, compiled once and cached;
             # from the MX graphs, so the per-point RNEA is one C function run in a loop (map)
             # instead of P unrolled copies: ~1 s to compile at -O1 instead of ~20 s
@@ -143,6 +156,12 @@ class SqpFunction:
             for i, a in enumerate(outs_):
                 buf.set_res(i, memoryview(a))
             self._evals.append((buf, ev))  # the buffer must outlive its evaluator
+
+    def path_curvature(self, D, gp, lam) -> np.ndarray:
+        """λᵀ∇²c of the path rows at each point over its [q; q̇; q̈]: (P, 3m, 3m) at the point
+        derivatives D (3, P, m) with their multipliers lam (P, n_path) (:attr:`path_hess`)."""
+        H = self._path_hess(D[0], D[1], D[2], gp, lam)[0]  # (P·3m, 3m): symmetric blocks
+        return H.reshape(self.P, 3 * self.m, 3 * self.m)
 
     def goal_curvature(self, DG, gp, lam) -> np.ndarray:
         """λᵀ∇²c of the goal rows over [vec(q_g…); vec(q̇_g…)] at the goal states DG (2, G, m)
