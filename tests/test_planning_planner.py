@@ -424,3 +424,13 @@ def test_prepare_builds_what_the_sqp_attempts_build_on_first_use(irb120):
     assert pl._build(dense.spec, "sqp").build_time == 0.0
     assert pl._build(stage1_spec(pl.spec), "sqp").build_time == 0.0
     assert pl.prepare() < 0.05  # nothing left to build
+
+
+def test_an_unknown_plan_option_is_an_input_error_naming_the_valid_ones(irb, monkeypatch):
+    def no_build(*a, **k):  # refused before any problem is built
+        raise AssertionError("built a planner for a call with a misspelt option")
+
+    monkeypatch.setattr(ci.Planner, "__init__", no_build)
+    with pytest.raises(ci.InputError, match=r"plan: unknown option\(s\) \['obstacle'\];"
+                       r" valid: \[.*'obstacles'.*'via'\]"):
+        ci.plan(irb, ci.paper_target(), 2.0, obstacle=[])

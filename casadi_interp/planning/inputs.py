@@ -10,7 +10,7 @@ import numpy as np
 
 from .._util import as_number, check_angles
 from ..check.workspace import check_obstacles, check_start_state
-from ..collision import collision_model
+from ..collision import Box, Capsule, Plane, Sphere, collision_model
 from ..errors import InputError, TargetError
 from ..nlp.spec import ProblemSpec
 from ..robot.model import Robot
@@ -76,6 +76,8 @@ def start_state(robot: Robot, order: int, q0, start) -> np.ndarray:
 
 
 def duration_of(duration) -> float:
+    if isinstance(duration, bool):  # float(True) is 1.0: a flag passed where a time belongs
+        raise InputError(f"duration: expected a number of seconds, got {duration!r}")
     try:
         T = float(duration)
     except (TypeError, ValueError) as e:
@@ -86,10 +88,48 @@ def duration_of(duration) -> float:
 
 
 
+_OBSTACLES = (Plane, Sphere, Box, Capsule)
+
+
+def _obstacles(obstacles) -> tuple:
+    """``obstacles`` as a tuple of Plane/Sphere/Box/Capsule; anything else is an InputError."""
+    if isinstance(obstacles, _OBSTACLES):
+        raise InputError(f"obstacles: expected a sequence of obstacles, got one"
+                         f" {type(obstacles).__name__}: pass [obstacle]")  # fmt: skip
+    try:
+        out = tuple(obstacles or ())
+    except TypeError as e:
+        raise InputError(f"obstacles: expected a sequence of Plane, Sphere, Box or Capsule,"
+                         f" got {type(obstacles).__name__}") from e  # fmt: skip
+    for i, ob in enumerate(out):
+        if not isinstance(ob, _OBSTACLES):
+            raise InputError(f"obstacles[{i}]: expected a casadi_interp Plane, Sphere, Box or"
+                             f" Capsule, got {type(ob).__name__}")  # fmt: skip
+    return out
+
+
+def check_joint_goal(robot: Robot, g: JointTarget, what: str) -> None:
+    """TargetError when a joint-space goal lies outside the joint limits or its velocity
+    beyond v_max: no trajectory can end (or pass) there, whatever the duration."""
+    unit = ["rad" if j.kind == "revolute" else "m" for j in robot.joints]
+    for j, nm in enumerate(robot.joint_names):
+        q = g.q[j]
+        if not (robot.q_min[j] - START_TOL <= q <= robot.q_max[j] + START_TOL):
+            raise TargetError(
+                f"{what}: JointTarget.q[{j}] (joint {j + 1}, {nm!r}) is {q:.6g} {unit[j]},"
+                f" outside its limits [{robot.q_min[j]:.6g}, {robot.q_max[j]:.6g}]"
+            )
+        if g.qd is not None and abs(g.qd[j]) > robot.v_max[j] * (1 + START_TOL):
+            raise TargetError(
+                f"{what}: JointTarget.qd[{j}] (joint {j + 1}, {nm!r}) is {g.qd[j]:.6g}"
+                f" {unit[j]}/s, beyond v_max = {robot.v_max[j]:.6g}"
+            )
+
+
 def collision_spec(robot: Robot, obstacles, floor, self_collision, clearance, radii,
                     allowed_pairs) -> CollisionSpec | None:  # fmt: skip
     """The workspace of one call (None when there is none), validated before solving."""
-    obstacles = tuple(obstacles or ())
+    obstacles = _obstacles(obstacles)
     if not (obstacles or floor or self_collision):
         if radii or allowed_pairs:
             raise InputError("radii/allowed_pairs: give obstacles=, floor=True or"
@@ -167,6 +207,7 @@ def make_case(robot: Robot, spec: ProblemSpec, intervals_given: bool, target, du
     for what, g in [("target", target)] + [(f"via[{i}]", w.target) for i, w in enumerate(via)]:
         if isinstance(g, JointTarget):
             check_angles(g.q, f"{what}: JointTarget.q", angular=revolute)
+            check_joint_goal(robot, g, what)
     check_counts(goals[0], robot.dof, "target")
     for i, g in enumerate(goals[1:]):
         check_counts(g, robot.dof, f"via[{i}]")

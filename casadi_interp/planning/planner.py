@@ -21,6 +21,7 @@ The loop that tries them is :class:`~.attempt_loop.AttemptLoop`, mixed into :cla
 from __future__ import annotations
 
 import dataclasses
+import inspect
 import time
 from collections.abc import Mapping, Sequence
 from typing import Any
@@ -249,9 +250,19 @@ def plan(robot: Robot, target: Target | JointTarget, duration: float | str = 2.0
     See docs/api.md. Builds (or reuses) a :class:`Planner` and calls its ``plan``; ``task``
     options (via, end, obstacles, floor, self_collision, clearance, radii, allowed_pairs,
     max_duration, constraints) go to :meth:`Planner.plan`."""
+    bad = sorted(set(task) - TASK_OPTIONS)
+    if bad:  # before building anything (a TypeError from Planner.plan would come after)
+        raise InputError(f"plan: unknown option(s) {bad}; valid: {sorted(PLAN_OPTIONS)}")
     planner = Planner(robot, order=order, intervals=intervals, formulation=formulation,
                       constraint_points=constraint_points, solver=solver, smoothness=smoothness,
                       effort=effort, verbose=verbose, codegen=codegen,
                       history=history)  # fmt: skip
     return planner.plan(target, duration, q0=q0, start=start, raise_on_failure=raise_on_failure,
                         progress=progress, **task)
+
+
+#: the ``task`` keywords :func:`plan` passes to :meth:`Planner.plan`, and every option it takes
+TASK_OPTIONS = frozenset(inspect.signature(Planner.plan).parameters) - {
+    "self", "target", "duration", "q0", "start", "raise_on_failure", "progress"}
+PLAN_OPTIONS = frozenset(inspect.signature(plan).parameters) - {"robot", "target", "task"}
+PLAN_OPTIONS |= TASK_OPTIONS

@@ -109,7 +109,12 @@ MIN_TIME_INTERVALS = 24
 
 def check_via(via: Sequence[Waypoint], T: float | None) -> tuple[Waypoint, ...]:
     """Waypoints in increasing time within (0, T); refused before solving otherwise."""
-    out = tuple(via or ())
+    if isinstance(via, Waypoint):
+        raise InputError("via: expected a sequence of Waypoint, got one Waypoint: pass [waypoint]")
+    try:
+        out = tuple(via or ())
+    except TypeError as e:
+        raise InputError(f"via: expected a sequence of Waypoint, got {type(via).__name__}") from e
     for i, w in enumerate(out):
         if not isinstance(w, Waypoint):
             raise InputError(f"via[{i}]: expected a casadi_interp.Waypoint, got"
