@@ -7,7 +7,7 @@ import json
 
 import pytest
 
-from casadi_interp.batch.files import SUMMARY, Summary, manifest, prepare_out
+from casadi_interp.batch.files import SUMMARY, Summary, manifest, prepare_out, save_figure
 from casadi_interp.errors import InputError
 
 
@@ -49,3 +49,27 @@ def test_summary_appends_rows_and_drops_a_torn_last_line(tmp_path):
     path.write_text("index,colour\n")
     with pytest.raises(InputError, match="not a summary.csv of this version"):
         Summary(path)
+
+
+def test_save_figure_writes_a_png_atomically(tmp_path):
+    matplotlib = pytest.importorskip("matplotlib")
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig = plt.figure(figsize=(2, 2))
+    path = tmp_path / "feasibility.png"
+    save_figure(fig, path, dpi=50)
+    first = path.read_bytes()
+    assert first.startswith(b"\x89PNG\r\n\x1a\n")
+    assert [p.name for p in tmp_path.iterdir()] == ["feasibility.png"]  # no temporary left
+
+    def broken(*a, **k):  # a render that dies half-way must leave the earlier file whole
+        a[0].write(b"\x89PNG half")
+        raise RuntimeError("render failed")
+
+    fig.savefig = broken
+    with pytest.raises(RuntimeError, match="render failed"):
+        save_figure(fig, path, dpi=50)
+    assert path.read_bytes() == first
+    assert [p.name for p in tmp_path.iterdir()] == ["feasibility.png"]
+    plt.close(fig)

@@ -15,7 +15,7 @@ from ..errors import InputError
 from ..robot.model import Robot
 from ..task.target import Target
 from ..viewer import write_reachmap_html
-from .files import binding_limit, binding_quantity
+from .files import binding_limit, binding_quantity, save_figure
 from .front import plan_many
 from .outcomes import legend, outcome_label
 
@@ -131,7 +131,7 @@ def _draw(fmap: dict, path: Path) -> None:
     fig.suptitle(f"{ok}/{n} positions planned in T = {fmap['duration']:g} s")
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=100)
+    save_figure(fig, path, dpi=100)
     plt.close(fig)
 
 

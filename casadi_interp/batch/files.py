@@ -11,6 +11,7 @@ import math
 import os
 from collections.abc import Mapping
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -203,8 +204,16 @@ def plot_feasibility(rows: list[dict], path: Path, title: str = "") -> None:
     if cats:
         ax.legend(loc="upper left", fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
     plt.close(fig)
+
+
+def save_figure(fig: Any, path: Path, dpi: int) -> None:
+    """``fig`` as a PNG at ``path``, written atomically (rendered first: a failed render or an
+    interrupted run leaves an earlier file whole)."""
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi)
+    atomic_write(path, buf.getvalue())
 
 
 def category(r: Mapping) -> str:
