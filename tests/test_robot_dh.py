@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 import casadi_interp as ci
+from casadi_interp.errors import ModelError
 from casadi_interp.robot.dh import DHJoint, robot_from_toml_dict, rot_x, rot_z, trans
 
 from .oracles import numpy_dh_fk, rx, rz, tr
@@ -48,3 +49,27 @@ def test_a_dh_file_with_absurdly_many_joints_is_refused(tmp_path):
     p.write_text('name = "huge"\n' + row * 10_001)
     with pytest.raises(ci.ModelError, match=r"10001 \[\[joints\]\] is beyond the 10000"):
         ci.load_dh_toml(p)
+
+
+@pytest.mark.parametrize("edit, match", [
+    (("[[joints]]", "base = [[1, 0, 0], [0, 1, 0], [0, 0, 1]]\n[[joints]]"),
+     r"base: expected shape \(4, 4\), got \(3, 3\)"),
+    (("mass = 1.0", "mass = -1.0"), r"link 'link1' mass: -1.0 must be a finite number >= 0"),
+    (("q_max = 2.0", "q_max = -3.0"), r"q_min = -2 > q_max = -3"),
+])
+def test_a_robot_files_model_errors_name_the_file(tmp_path, edit, match):
+    text = """name = "t"
+[[joints]]
+d = 0.3
+a = 0.0
+alpha = 1.0
+q_min = -2.0
+q_max = 2.0
+v_max = 2.0
+tau_max = 10.0
+mass = 1.0
+"""
+    p = tmp_path / "arm1.toml"
+    p.write_text(text.replace(*edit))
+    with pytest.raises(ModelError, match=r"^robot file 'arm1.toml': .*" + match):
+        ci.load_robot(p)

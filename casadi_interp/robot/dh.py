@@ -224,15 +224,18 @@ def robot_from_toml_dict(data: Mapping[str, Any], where: str = "robot file") -> 
         for key in ("q_min", "q_max", "v_max", "a_max", "j_max"):
             if key in vals:
                 vals[key] *= kq
-        rows.append(
-            DHJoint(
-                kind=kind,
-                name=str(j.get("name", "")),
-                com=j.get("com", (0.0, 0.0, 0.0)),
-                inertia=j.get("inertia", np.zeros((3, 3))),
-                **vals,
+        try:
+            rows.append(
+                DHJoint(
+                    kind=kind,
+                    name=str(j.get("name", "")),
+                    com=j.get("com", (0.0, 0.0, 0.0)),
+                    inertia=j.get("inertia", np.zeros((3, 3))),
+                    **vals,
+                )
             )
-        )
+        except ModelError as e:  # the row's own check: name the file too
+            raise ModelError(f"{where}: {e}") from e
     home = None
     if "home" in data:
         h = data["home"]
@@ -242,16 +245,19 @@ def robot_from_toml_dict(data: Mapping[str, Any], where: str = "robot file") -> 
             _num(v, f"{where}: home[{i}]") * (k if r.kind == "revolute" else 1.0)
             for i, (v, r) in enumerate(zip(h, rows))
         ]
-    return robot_from_dh(
-        str(data["name"]),
-        rows,
-        home=home,
-        convention=data.get("convention", "standard"),
-        gravity=data.get("gravity", (0.0, 0.0, -9.81)),
-        base=data.get("base"),
-        tool=data.get("tool"),
-        source={"kind": "dh"},
-    )
+    try:
+        return robot_from_dh(
+            str(data["name"]),
+            rows,
+            home=home,
+            convention=data.get("convention", "standard"),
+            gravity=data.get("gravity", (0.0, 0.0, -9.81)),
+            base=data.get("base"),
+            tool=data.get("tool"),
+            source={"kind": "dh"},
+        )
+    except ModelError as e:  # the model's checks (limits, base, gravity, ...): name the file
+        raise ModelError(f"{where}: {e}") from e
 
 
 def load_dh_toml(path: str | Path) -> Robot:
