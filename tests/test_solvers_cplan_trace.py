@@ -2,7 +2,9 @@
 (sqp_core.TraceRow), iteration by iteration, on Table IV, the random targets that once
 disagreed (seeds 80, 102, 115 of test_solvers_cplan), partial goals (position only, axis,
 the flat valley of structure A: position goal, via position, smooth end) and line paths whose
-Newton steps need the path rows' curvature (seeds 127, 144: 1.2e-7 and 3.8e-7 apart without):
+Newton steps need the path rows' curvature (seeds 127, 144: 1.2e-7 and 3.8e-7 apart without)
+and goal tolerances whose rows differ in scale by ~1e5 (seeds 10, 117: unit rows in the
+convexification, 3e-7 and 2e-7 apart without):
 the same number of iterations in each stage, the same screened and active rows, step lengths
 and stops, and the iterates equal to rounding. Stage 2 is run in Python from the C planner's
 own stage-2 start, so the comparison is of one SQP on one problem; stage 1 from the same
@@ -83,7 +85,8 @@ def _cases(py, robot):
     for s in (80, 102, 115):
         yield f"random target {s}", task_case(py, random_target(robot, s), T, X0)
     for fam, s in (("position", 0), ("position", 3), ("axis", 0), ("axis", 1), ("A", 6),
-                   ("A", 9), ("line path", 127), ("line path", 144)):  # fmt: skip
+                   ("A", 9), ("line path", 127), ("line path", 144), ("tolerances", 10),
+                   ("tolerances", 117)):  # fmt: skip
         goal, kw = combined(robot, fam, s)
         yield f"{fam} {s}", task_case(py, goal, T, X0, **kw)
 

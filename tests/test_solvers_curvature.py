@@ -104,3 +104,17 @@ def test_path_curvature_is_the_second_derivative_of_the_path_rows_in_u():
         assert scale > 1e-3, fam  # the rows bend: the check is not of zeros
         np.testing.assert_allclose(H, 0.5 * (ref + ref.T), atol=1e-6 * scale, err_msg=fam)
         assert curvature.path(fn, x, ctx, 0 * lam) == 0.0
+
+
+def test_convexified_weighs_rows_by_direction_not_scale():
+    """Two rows 1e8 apart in scale (as a goal's position and tolerance rows can be): with JᵀJ
+    itself no ρ of RHO_STEPS reaches the weak row's direction; with unit rows ρ = 1 does, and
+    the equality step is still the KKT system's."""
+    H = np.diag([1.0, -1.0, 2.0])
+    J = np.array([[1e5, 0.0, 0.0], [0.0, 1e-3, 0.0]])
+    Hc = curvature.convexified(H, J)
+    assert Hc is not None and curvature.positive_definite(Hc)
+    assert Hc[1, 1] > 0 and Hc[1, 1] < 10  # ρ·scale of the unit row's order, not 1e15
+    g, b = np.array([1.0, -2.0, 0.5]), np.array([0.3, -0.1])
+    d = np.linalg.solve(np.block([[Hc, J.T], [J, np.zeros((2, 2))]]), np.r_[-g, b])[:3]
+    np.testing.assert_allclose(d, _kkt_step(H, g, J, b), rtol=1e-9, atol=1e-12)

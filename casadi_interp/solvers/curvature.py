@@ -32,9 +32,13 @@ def positive_definite(A: np.ndarray) -> bool:
 
 
 def convexified(H: np.ndarray, Jeq: np.ndarray) -> np.ndarray | None:
-    """H + ρ JeqᵀJeq with the first ρ of :data:`RHO_STEPS` (times the scale) that makes it
-    positive definite, None if none does (the caller falls back to the projection)."""
-    JtJ = Jeq.T @ Jeq
+    """H + ρ JnᵀJn with the first ρ of :data:`RHO_STEPS` (times the scale) that makes it
+    positive definite, None if none does (the caller falls back to the projection); Jn: the
+    rows of Jeq scaled to unit length (a goal's rows differ in scale by ~1e5: with JᵀJ itself
+    the weakest row needed ρ ~1e8·scale, and every Newton step of such a plan fell back)."""
+    norms = np.linalg.norm(Jeq, axis=1)
+    Jn = Jeq[norms > 0] / norms[norms > 0, None]  # unit rows: ρ weighs their directions alike
+    JtJ = Jn.T @ Jn
     djj = float(np.max(np.diag(JtJ), initial=0.0))
     scale = float(np.max(np.diag(H))) / djj if djj > 0 else 0.0
     for r in RHO_STEPS:
