@@ -65,3 +65,20 @@ def test_no_longer_duration_is_suggested_when_this_one_is_enough():
     # an estimate from the limits that was not planned is not named as a duration to try
     _, msg = explain(res, Diagnosis(True, (0.0,) * 6, (), 2 * T))
     assert "longer duration" in msg and f"{2 * T:.3g} s" not in msg and 'duration="min"' in msg
+
+
+def test_a_missed_via_point_is_named_where_the_goal_at_t_is_met():
+    """The goal at T met to 1e-14 but a via-point out of reach (0.9 m, the IRB-120 reaches
+    ~0.58 m): the message names the via-point's time and error, the extras carry it, and a
+    met via-point (the unit result, errors within tolerance) adds nothing."""
+    robot = ci.load_robot("irb120")
+    via = [ci.Waypoint(time=1.0, target=ci.Target(position=[0.9, 0.0, 0.3]))]
+    res = ci.plan(robot, ci.paper_target(), 2.0, via=via, raise_on_failure=False)
+    assert not res.success and res.status == "target_not_reached"
+    (t, err), = res.extras["waypoint_errors"]
+    assert t == 1.0 and err > 0.1  # 0.9 m against a ~0.58 m reach
+    assert f"via-point at t = 1 s missed by {err:.2e}" in res.message
+    met = dataclasses.replace(handmade(), success=False, status="target_not_reached",
+                              errors={"position": 0.1, "rotation": 0.1, "twist": 0.1},
+                              extras={"waypoint_errors": [[1.0, 1e-12]]})  # fmt: skip
+    assert "via-point" not in explain(met, Diagnosis(ik=False))[1]

@@ -14,6 +14,7 @@ from ..motion.trajectory import Trajectory
 from ..results.result import PlanResult
 from ..robot.model import Robot
 from ..task.target import JointTarget, Target
+from ..tolerances import TARGET_TOL
 from . import seed
 
 if TYPE_CHECKING:
@@ -153,6 +154,10 @@ def explain(res: PlanResult, diag: Diagnosis | None,
         f"final position error {e['position']:.2e} m, rotation error {e['rotation']:.2e},"
         f" twist error {e['twist']:.2e}"
     )
+    missed = [(t, w) for t, w in res.extras.get("waypoint_errors", ()) if w > TARGET_TOL]
+    if missed:  # the goal at T may be met where a via-point is not
+        where += "; " + ", ".join(f"via-point at t = {t:g} s missed by {w:.2e}"
+                                  for t, w in missed)  # fmt: skip
     # the fact a user can act on first, the solver's status and errors after
     if diag is not None and not diag.ik:
         return PlanningError, (

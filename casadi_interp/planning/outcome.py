@@ -101,7 +101,10 @@ def make_result(planner: ResultPlanner, case: Case, best: Candidate | None,
         extras={"solver_status": rep.status, "final_spec": best.attempt.spec.__dict__,
                 **({"path_points": pinned(robot, case.X0[0], case.target, case.via,
                                           case.T).positions.tolist()} if cons else {}),
-                **({"diagnosis": diag.to_dict()} if diag else {})},
+                **({"diagnosis": diag.to_dict()} if diag else {}),
+                # each via-point's worst goal error (time [s], error): a miss says where
+                **({"waypoint_errors": [[float(t), float(e.worst)] for t, e in
+                                        chk.waypoint_errors]} if chk.waypoint_errors else {})},
         constraints=cons, constraint_report=chk.paths, **planned,
     )  # fmt: skip
     if not ok and case.collision is not None:
