@@ -434,3 +434,37 @@ def test_an_unknown_plan_option_is_an_input_error_naming_the_valid_ones(irb, mon
     with pytest.raises(ci.InputError, match=r"plan: unknown option\(s\) \['obstacle'\];"
                        r" valid: \[.*'obstacles'.*'via'\]"):
         ci.plan(irb, ci.paper_target(), 2.0, obstacle=[])
+
+
+def test_replan_mid_motion_on_a_finer_grid():
+    """A UR5 re-plan from a plan's state at 0.9 s (q̈, q⃛ ≠ 0) to the next target: on the
+    default 6 intervals no plan meets a_max below ~1.43 s (the first intervals cannot unwind the
+    start's acceleration), duration="min" finds 1.17 s on 24. At 1.2-1.4 s the planner plans on
+    the finer grid, and the plan holds on 5000 points and reaches the goal; where the default
+    grid plans (1.5 s), the plan is the one on it."""
+    r = ci.load_robot("ur5")
+    tg = [t for t, _, _ in witnessed_targets(r, 2, seed=11, start=r.home)]
+    mid = ci.plan(r, tg[0], 2.0).trajectory.state(0.9)
+    target = tg[1]
+    for T in (1.2, 1.4):
+        res = ci.plan(r, target, T, start=mid, raise_on_failure=False)
+        assert res.success, (T, res.status, res.message)
+        assert res.controls.shape == (24, r.dof) and res.problem["intervals"] == 24
+        assert res.winner.endswith("(24 intervals)")
+        tr = res.trajectory
+        t = np.linspace(0.0, T, 5000)
+        S = tr.sample(t)
+        assert np.all(S[:, 0] <= r.q_max) and np.all(S[:, 0] >= r.q_min)
+        for k, cap in ((1, r.v_max), (2, r.limits.a_max), (3, r.limits.j_max)):
+            assert np.all(np.abs(S[:, k]) <= cap * (1 + 1e-6))
+        assert np.all(np.abs(tr.torques(t)) <= r.tau_max * (1 + 1e-6))
+        np.testing.assert_allclose(tr.state(0.0), mid, atol=1e-12)
+        end = tr.state(T)
+        F = r.fk(end[0])
+        assert np.linalg.norm(F[:3, 3] - target.position) < 1e-5
+        R = F[:3, :3].T @ target.orientation
+        assert np.arccos(np.clip(0.5 * (np.trace(R) - 1.0), -1.0, 1.0)) < 1e-5
+        tw = np.r_[target.linear_velocity, target.angular_velocity]
+        assert np.linalg.norm(r.twist(end[0], end[1]) - tw) < 1e-5
+    res = ci.plan(r, target, 1.5, start=mid)
+    assert res.controls.shape == (6, r.dof) and "intervals)" not in res.winner

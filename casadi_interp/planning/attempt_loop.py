@@ -1,7 +1,8 @@
 """The planner's attempt loop: its attempts tried in order with their seeds, each from every
 guess until one passes the dense check (effort "fast") or all ran (effort "best"), the compiled
 C planner first with ``codegen=True``, the fallbacks skipped where the SQP proved locally
-infeasible, and the nearest-turn re-plan of a plan that ends a whole turn away."""
+infeasible, the nearest-turn re-plan of a plan that ends a whole turn away, and the re-plan on a
+finer grid from a moving start where the default grid failed."""
 
 from __future__ import annotations
 
@@ -16,6 +17,7 @@ from ..nlp.spec import ProblemSpec
 from ..results.result import AttemptRecord
 from ..robot.ik import nearest_turn
 from ..solvers import CPU_BUDGET_STATUS
+from ..task.task import MIN_TIME_INTERVALS
 from . import seed
 from .attempt import (
     AUTO,
@@ -35,6 +37,14 @@ from .seeding import Seeders
 
 #: the planner's logger: the CLI shows progress from its "attempt …: starting" lines
 log = logging.getLogger("casadi_interp.planning.planner")
+#: the control grid of the last attempts from a moving start where the default one failed
+#: (:meth:`AttemptLoop.finer_case`): the grid duration="min" plans on. A start mid-motion carries
+#: q̈ and q⃛ that the first intervals must unwind within a_max, with one constant jounce per
+#: interval: a UR5 re-plan from a plan's state at 0.9 s plans on 6 intervals down to T ≈ 1.43 s
+#: only (continuation in T from 1.5 s; Ipopt from the 24-interval plan projected on 6 intervals:
+#: infeasible), on 12 or 24 intervals at 1.2 s from the usual seeds, and its minimum time on 24
+#: is 1.17 s; with the same start's q̈ and q⃛ zeroed, 6 intervals plan at 1.2 s
+FINER_INTERVALS = MIN_TIME_INTERVALS
 
 
 class AttemptLoop(Seeders):
@@ -44,6 +54,7 @@ class AttemptLoop(Seeders):
     solver: str
     effort: str
     codegen: bool
+    _intervals_given: bool
 
     def attempts(self, spec: ProblemSpec | None = None) -> tuple[Attempt, ...]:
         raise NotImplementedError  # provided by Planner
@@ -142,6 +153,38 @@ class AttemptLoop(Seeders):
                     break
                 skip_ipopt = True  # Ipopt ends the same way there, 10× slower: IK seeds next
         return best, records, build_time
+
+    def finer_case(self, case: Case) -> Case | None:
+        """``case`` on :data:`FINER_INTERVALS` intervals, where the default grid may be what
+        failed: a start not at rest (re-planning mid-motion), the intervals not given, the
+        reach formulation without via-points, on the dense SQP (Ipopt's exact Hessian on
+        k = 24 costs ~40 s to build); else None."""
+        s = case.spec
+        if (self._intervals_given or s.formulation != "reach" or case.via
+                or s.intervals >= FINER_INTERVALS or not np.any(case.X0[1:])
+                or self.attempts(s)[0].solver != SQP):  # fmt: skip
+            return None
+        spec = dataclasses.replace(s, intervals=FINER_INTERVALS)
+        return Case(case.X0, case.target, case.T, spec, case.via, case.collision, case.paths)
+
+    def _attempt_finer(self, case: Case, best: Candidate | None,
+                       records: list[AttemptRecord]) -> tuple[Case, Candidate | None, float]:
+        """After every attempt on the default grid failed (so a plan found there is the same
+        as before): the dense SQP's attempts on :meth:`finer_case`, their records appended to
+        ``records`` (named with the grid). (case, best candidate, build time): the finer
+        case and its plan where that passes the dense check, else ``case`` and ``best``."""
+        finer = self.finer_case(case)
+        if finer is None:
+            return case, best, 0.0
+        tag = f" ({finer.spec.intervals} intervals)"
+        sqp = tuple(dataclasses.replace(a, name=a.name + tag)
+                    for a in self.attempts(finer.spec) if a.solver == SQP)  # fmt: skip
+        fine, more, build_time = self._attempt_all(finer, sqp)
+        records += [r if r.name.endswith(tag) else dataclasses.replace(r, name=r.name + tag)
+                    for r in more if r.name != "fallbacks skipped"]  # none follow here
+        if fine is not None and fine.check.ok:
+            return finer, fine, build_time
+        return case, best, build_time
 
     def _attempt_all_c(self, case: Case):
         """:meth:`_attempt_all`, after the compiled C planner with ``codegen=True`` (solver

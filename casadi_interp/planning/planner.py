@@ -11,7 +11,9 @@ With ``solver="auto"`` (the default):
    reached the target: more points only tighten limits between the old ones);
 3. "reach/ik-seeded" (sqp): the nearest IK branches as seeds;
 4. "reach/paper-seeded/ipopt", "reach/ik-seeded/ipopt": Ipopt from those seeds, where the
-   SQP failed (the last resort).
+   SQP failed;
+5. from a moving start, where all of these failed on the default grid: the dense SQP's
+   attempts 1-3 again on a finer grid (:meth:`~.attempt_loop.AttemptLoop.finer_case`).
 
 A named solver runs the same sequence with that back-end alone (stage 1 still on the SQP).
 The "paper" formulation is one attempt: the paper's problem as posed, from a perturbed guess.
@@ -219,6 +221,9 @@ class Planner(AttemptLoop):
         if duration == "min":
             return plan_min_time(self, case, max_duration, t_start, raise_on_failure)
         best, records, build_time = self._attempt_all_c(case)
+        if best is None or not best.check.ok:  # from a moving start: a finer grid
+            case, best, bt = self._attempt_finer(case, best, records)
+            build_time += bt
         if best is not None and best.check.ok and case.spec.formulation == "reach":
             fixed = self._untwist(case, best)
             if fixed is not None:
