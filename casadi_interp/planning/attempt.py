@@ -119,6 +119,9 @@ class Attempt:
     #: auto's fallbacks: no further guess once the attempt has spent ``budget`` (a named
     #: engine tries every guess: its later IK branches plan where the first fails)
     spend_once: bool = False
+    #: the dense SQP's (max_iter, max_elastic) per solve, for an attempt that only probes
+    #: (None: the engine's own limits)
+    probe: tuple[int, int] | None = None
 
 
 @dataclass(frozen=True)

@@ -45,6 +45,10 @@ log = logging.getLogger("casadi_interp.planning.planner")
 #: infeasible), on 12 or 24 intervals at 1.2 s from the usual seeds, and its minimum time on 24
 #: is 1.17 s; with the same start's q̈ and q⃛ zeroed, 6 intervals plan at 1.2 s
 FINER_INTERVALS = MIN_TIME_INTERVALS
+#: ... its solves as probes (max_iter, max_elastic; as duration="min"'s fresh plans): of 12
+#: moving-start UR5/IRB-120 re-plans that got there, the 6 plans took 1-3 iterations, the 6
+#: failures 15-84 with 5-19 elastic steps (up to 7 s over three IK branches; now 0.2-1.9 s)
+FINER_PROBE = (20, 1)
 
 
 class AttemptLoop(Seeders):
@@ -70,6 +74,9 @@ class AttemptLoop(Seeders):
         for x0 in starts:
             if x0 is None:
                 rep = self._perturbed(built, p)
+            elif attempt.probe is not None:  # the dense SQP's own limits, for this solve
+                rep = built.backend.solve(x0, p, max_iter=attempt.probe[0],
+                                          max_elastic=attempt.probe[1])  # type: ignore[call-arg]
             else:
                 rep = built.backend.solve(x0, p)
             iters, spent = iters + rep.iterations, spent + rep.solve_time
@@ -177,7 +184,7 @@ class AttemptLoop(Seeders):
         if finer is None:
             return case, best, 0.0
         tag = f" ({finer.spec.intervals} intervals)"
-        sqp = tuple(dataclasses.replace(a, name=a.name + tag)
+        sqp = tuple(dataclasses.replace(a, name=a.name + tag, probe=FINER_PROBE)
                     for a in self.attempts(finer.spec) if a.solver == SQP)  # fmt: skip
         fine, more, build_time = self._attempt_all(finer, sqp)
         records += [r if r.name.endswith(tag) else dataclasses.replace(r, name=r.name + tag)
