@@ -317,17 +317,41 @@ def test_no_raise_covers_a_target_out_of_reach_and_one_without_initial_guess(irb
 
 
 def test_too_short_a_duration_answers_with_a_duration_that_works(irb):
-    """Table IV in 1 s breaks the torque limits; the failure names a duration the planner
-    itself planned and checked, and it is tight: 15 % shorter does not plan."""
-    res = ci.plan(irb, ci.paper_target(), 1.0, raise_on_failure=False)
-    # not "infeasible": the SQP's stall at 1 s proves nothing (the minimum time is ~0.96 s)
+    """Table IV in 0.9 s (below its minimum time, ~0.96 s) breaks the torque limits; the
+    failure names a duration the planner itself planned and checked, tight on the default
+    grid: 15 % shorter plans only on the finer one."""
+    res = ci.plan(irb, ci.paper_target(), 0.9, raise_on_failure=False)
+    # not "infeasible": the SQP's stall proves nothing
     assert not res.success and res.status in ("target_not_reached", "limits_violated")
     T_ok = res.suggested_duration
-    assert T_ok is not None and 1.0 < T_ok < 2.0
+    assert T_ok is not None and 0.96 < T_ok < 2.0
     assert f"{T_ok:.3g} s works" in res.message
     ok = ci.plan(irb, ci.paper_target(), T_ok)
-    assert ok.success
-    assert not ci.plan(irb, ci.paper_target(), T_ok / 1.15, raise_on_failure=False).success
+    assert ok.success and ok.controls.shape == (6, 6)
+    short = ci.plan(irb, ci.paper_target(), T_ok / 1.15, raise_on_failure=False)
+    assert not short.success or short.controls.shape == (24, 6)
+
+
+def test_a_tight_duration_plans_on_the_finer_grid_from_rest(irb):
+    """Table IV in 1 s (its minimum time ~0.96 s is on 24 intervals): every attempt on the
+    default 6 fails, the finer grid plans; the plan holds every limit on a 5 kHz grid of its
+    own (positions, velocities, torques by the robot's inverse dynamics) and meets the goal."""
+    res = ci.plan(irb, ci.paper_target(), 1.0)
+    assert res.success and res.controls.shape == (24, 6) and "24 intervals" in res.winner
+    traj = res.trajectory
+    t = np.linspace(0.0, 1.0, 5001)
+    q, qd = traj.position(t), traj.velocity(t)
+    tau = traj.torques(t)
+    assert np.all(q >= irb.q_min - 1e-9) and np.all(q <= irb.q_max + 1e-9)
+    assert np.all(np.abs(qd) <= irb.v_max * (1 + 1e-6))
+    assert np.all(np.abs(tau) <= irb.tau_max * (1 + 1e-6))
+    assert np.abs(tau / irb.tau_max).max() > 0.9  # tight indeed: a torque limit binds
+    tg = ci.paper_target()
+    F = irb.fk(q[-1])
+    np.testing.assert_allclose(F[:3, 3], tg.position, atol=1e-6)
+    np.testing.assert_allclose(F[:3, :3], tg.orientation, atol=1e-6)
+    np.testing.assert_allclose(irb.twist(q[-1], qd[-1]),
+                               np.r_[tg.linear_velocity, tg.angular_velocity], atol=1e-6)
 
 
 def test_auto_is_deterministic_across_processes_and_call_history(irb):

@@ -2,7 +2,7 @@
 guess until one passes the dense check (effort "fast") or all ran (effort "best"), the compiled
 C planner first with ``codegen=True``, the fallbacks skipped where the SQP proved locally
 infeasible, the nearest-turn re-plan of a plan that ends a whole turn away, and the re-plan on a
-finer grid from a moving start where the default grid failed."""
+finer grid where the default grid failed."""
 
 from __future__ import annotations
 
@@ -37,8 +37,9 @@ from .seeding import Seeders
 
 #: the planner's logger: the CLI shows progress from its "attempt …: starting" lines
 log = logging.getLogger("casadi_interp.planning.planner")
-#: the control grid of the last attempts from a moving start where the default one failed
-#: (:meth:`AttemptLoop.finer_case`): the grid duration="min" plans on. A start mid-motion carries
+#: the control grid of the last attempts where the default one failed (:meth:`AttemptLoop.
+#: finer_case`): the grid duration="min" plans on. Table IV in 1 s plans there (its minimum
+#: time on it is 0.96 s), not on 6 intervals (1.125 s at the least). A start mid-motion carries
 #: q̈ and q⃛ that the first intervals must unwind within a_max, with one constant jounce per
 #: interval: a UR5 re-plan from a plan's state at 0.9 s plans on 6 intervals down to T ≈ 1.43 s
 #: only (continuation in T from 1.5 s; Ipopt from the 24-interval plan projected on 6 intervals:
@@ -163,12 +164,12 @@ class AttemptLoop(Seeders):
 
     def finer_case(self, case: Case) -> Case | None:
         """``case`` on :data:`FINER_INTERVALS` intervals, where the default grid may be what
-        failed: a start not at rest (re-planning mid-motion), the intervals not given, the
-        reach formulation without via-points, on the dense SQP (Ipopt's exact Hessian on
-        k = 24 costs ~40 s to build); else None."""
+        failed (a tight duration, a start mid-motion): the intervals not given, the reach
+        formulation without via-points, on the dense SQP (Ipopt's exact Hessian on k = 24
+        costs ~40 s to build); else None."""
         s = case.spec
         if (self._intervals_given or s.formulation != "reach" or case.via
-                or s.intervals >= FINER_INTERVALS or not np.any(case.X0[1:])
+                or s.intervals >= FINER_INTERVALS
                 or self.attempts(s)[0].solver != SQP):  # fmt: skip
             return None
         spec = dataclasses.replace(s, intervals=FINER_INTERVALS)

@@ -12,8 +12,8 @@ With ``solver="auto"`` (the default):
 3. "reach/ik-seeded" (sqp): the nearest IK branches as seeds;
 4. "reach/paper-seeded/ipopt", "reach/ik-seeded/ipopt": Ipopt from those seeds, where the
    SQP failed;
-5. from a moving start, where all of these failed on the default grid: the dense SQP's
-   attempts 1-3 again on a finer grid (:meth:`~.attempt_loop.AttemptLoop.finer_case`).
+5. where all of these failed on the default grid (a tight duration, a start mid-motion): the
+   dense SQP's attempts 1-3 again on a finer grid (:meth:`~.attempt_loop.AttemptLoop.finer_case`).
 
 A named solver runs the same sequence with that back-end alone (stage 1 still on the SQP).
 The "paper" formulation is one attempt: the paper's problem as posed, from a perturbed guess.
