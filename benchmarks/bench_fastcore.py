@@ -9,8 +9,10 @@
 3. --n witnessed IRB-120 targets (T = 2 s, from rest at q = 0): success, median, p95.
 4. --n-other witnessed UR5 (from q = 0) and Panda (from robot.home) targets: p95 and max as
    multiples of the Table IV time of step 1.
-5. Needless turns in every successful plan of 3-4; 6. Table IV at T = 1 s (infeasible): time to
-   the failure, the suggested duration, and a plan there; 7. false successes (all of the above).
+5. Needless turns in every successful plan of 3-4; 6. Table IV at T = 0.9 s (below its minimum
+   time, 0.96 s): time to the failure, the suggested duration, and a plan there; Table IV at
+   T = 1 s (feasible on 24 intervals, not on the default 6): a plan, by the finer-grid attempts;
+   7. false successes (all of the above).
 
 Writes bench_fastcore.md and bench_fastcore.csv (one row per plan) into --out.
 """
@@ -202,11 +204,20 @@ def main(argv=None) -> int:
                                                          for r in turns[:5]) if turns else ""),
                    verdict(not turns)])  # fmt: skip
 
-    # 6. infeasible duration: Table IV at T = 1 s
+    # 6. infeasible duration: Table IV at T = 0.9 s (its minimum time is 0.96 s); at T = 1 s
+    # (feasible on 24 intervals only) a plan
+    one = plan_row("table4 T = 1 s", planners["auto"], oracle, t4, 1.0, zero, problem="table4",
+                   solver="auto", backend="in-memory")  # fmt: skip
+    rows.append(one)
+    checks.append(["Table IV at T = 1 s (minimum time 0.96 s on 24 intervals) plans",
+                   "a plan, independently checked",
+                   f"{bool(one['planner_success'] and one.get('independent_ok'))} in"
+                   f" {one['time_s']:.2f} s ({one['result'].winner})",
+                   verdict(bool(one["planner_success"] and one.get("independent_ok")))])
     fail_t, sugg, after = [], None, None
     for _ in range(3):
-        r = plan_row("table4 T = 1 s", planners["auto"], oracle, t4, 1.0, zero, problem="table4",
-                     solver="auto", backend="in-memory")  # fmt: skip
+        r = plan_row("table4 T = 0.9 s", planners["auto"], oracle, t4, 0.9, zero,
+                     problem="table4", solver="auto", backend="in-memory")  # fmt: skip
         res = r["result"]
         rows.append(r)
         fail_t.append(r["time_s"])
@@ -216,9 +227,9 @@ def main(argv=None) -> int:
         after = plan_row("table4 at the suggested duration", planners["auto"], oracle, t4, sugg,
                          zero, problem="table4", solver="auto", backend="in-memory")  # fmt: skip
         rows.append(after)
-    failed = not any(r["planner_success"] for r in rows if r["part"] == "table4 T = 1 s")
+    failed = not any(r["planner_success"] for r in rows if r["part"] == "table4 T = 0.9 s")
     plans_there = after is not None and after["planner_success"] and after.get("independent_ok")
-    checks.append(["Table IV at T = 1 s: time to the failure (median of 3)", "≤ 1 s",
+    checks.append(["Table IV at T = 0.9 s: time to the failure (median of 3)", "≤ 1 s",
                    f"{s_f['median']:.2f} s (max {s_f['max']:.2f}); failed: {failed}; suggested"
                    f" {cs.num(sugg, '.3f')} s, plans there: {bool(plans_there)}"
                    + ("" if after is None else f" ({after['time_s'] * 1e3:.0f} ms)"),
