@@ -5,6 +5,7 @@ self-collision on a folded 7-joint arm, and bad workspace input refused before s
 from __future__ import annotations
 
 import json
+import re
 import shutil
 
 import numpy as np
@@ -150,3 +151,21 @@ def test_the_compiled_sqp_includes_the_collision_rows(irb, tmp_path, monkeypatch
     unconstrained = ci.plan(irb, target, 2.0, codegen=True)
     assert ci.collision.check(irb, None, unconstrained.trajectory, None, [sphere],
                               clearance=0.01).violations  # fmt: skip  # it was in the way
+
+
+def test_a_target_closer_to_the_floor_than_the_clearance_is_not_called_in_collision(irb):
+    """A target whose best IK configuration keeps link 3 ~1 mm above the floor (random_tasks
+    "floor", seed 15), under a 10 mm clearance: the failure says the target is within the
+    clearance, not in collision, with that positive distance."""
+    R = np.array([[-0.6180741, -0.42568513, 0.66089074], [0.73429012, -0.61282953, 0.2919897],
+                  [0.28071769, 0.66575682, 0.69135045]])  # fmt: skip
+    R = np.linalg.qr(R)[0] * np.sign(np.diag(np.linalg.qr(R)[1]))  # exactly orthonormal
+    target = ci.Target(position=[0.45460491, 0.3402116, 0.37787862], orientation=R)
+    radii = {"link1": 0.07, "link2": 0.06, "link3": 0.06, "link4": 0.05, "link5": 0.05,
+             "link6": 0.03}  # fmt: skip
+    res = ci.plan(irb, target, 2.0, floor=True, radii=radii, raise_on_failure=False)
+    assert not res.success and res.status == "collision"
+    assert "target itself is within the clearance" in res.message, res.message
+    assert "in collision" not in res.extras["goal_collision"]
+    d = float(re.search(r"at best \S+ and floor are (\S+) m apart", res.message).group(1))
+    assert 0.0 <= d < 0.01

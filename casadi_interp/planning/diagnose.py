@@ -117,12 +117,12 @@ def explain(res: PlanResult, diag: Diagnosis | None,
     binding: list[Binding] = [(v.joint_index, v.joint, v.quantity, v.ratio) for v in lims]
     end = res.extras.get("goal_collision", "")
     if end and not hits:
-        return PlanningError, (f"the target itself is in collision: {end} (no collision-free"
+        return PlanningError, (f"the target itself is {end} (no collision-free"
                                f" trajectory found in T = {T:g} s, {res.status})")
     if hits:
         why = "; ".join(str(v) for v in sorted(hits, key=lambda v: v.distance)[:3])
         end = res.extras.get("goal_collision", "")
-        tail = (f" The target itself is in collision: {end}." if end
+        tail = (f" The target itself is {end}." if end
                 else " Try another duration, start, or fewer/smaller obstacles.")
         return PlanningError, (f"collision: {why}.{tail} (no collision-free trajectory found"
                                f" in T = {T:g} s, {res.status})")  # fmt: skip

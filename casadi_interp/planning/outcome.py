@@ -108,7 +108,8 @@ def make_result(planner: ResultPlanner, case: Case, best: Candidate | None,
         constraints=cons, constraint_report=chk.paths, **planned,
     )  # fmt: skip
     if not ok and case.collision is not None:
-        end = goal_collision(robot, case)
+        end = goal_collision(robot, case, best.trajectory.state(case.T)[0]
+                             if chk.target_reached else None)  # fmt: skip
         if end:
             res = replace(res, status="collision",
                           extras={**res.extras, "goal_collision": end})
@@ -131,10 +132,14 @@ def make_result(planner: ResultPlanner, case: Case, best: Candidate | None,
 
 
 
-def goal_collision(robot: Robot, case: Case) -> str:
-    """When every IK branch of the goal (up to 4) is itself in collision: the closest pair
-    there, as text; else "" (the goal is free, the motion is the problem)."""
+def goal_collision(robot: Robot, case: Case, q_end: np.ndarray | None = None) -> str:
+    """When every IK branch of the goal (up to 4) and ``q_end`` (the best plan's final
+    configuration, where it meets the goal) is itself too close: what the goal is ("in
+    collision" where the best of them penetrates, "within the clearance" where it does not)
+    and its closest pair, as text; else "" (the goal is free, the motion is the problem)."""
     sols = ik_solutions(robot, case.target, rng(7), q_ref=case.X0[0])[:4]
+    if q_end is not None:
+        sols = [*sols, np.asarray(q_end, float)]
     if not sols:
         return ""
     worst = []
@@ -144,8 +149,12 @@ def goal_collision(robot: Robot, case: Case) -> str:
             return ""
         worst.append(min(hits, key=lambda v: v.distance))
     v = max(worst, key=lambda v: v.distance)
-    return (f"in its {len(sols)} IK configuration(s) within the limits, at best {v.body_a} and"
-            f" {v.body_b} are {v.distance:.4g} m apart (clearance {v.clearance:g} m)")
+    what = "in collision" if v.distance < 0 else "within the clearance"
+    n_ik = len(sols) - (q_end is not None)
+    where = f"{n_ik} IK configuration(s) within the limits" + (
+        " and the plan's final one" if q_end is not None else "")
+    return (f"{what}: in its {where}, at best {v.body_a} and {v.body_b} are {v.distance:.4g} m"
+            f" apart (clearance {v.clearance:g} m)")
 
 
 def clearance_report(robot: Robot, traj: Trajectory, chk: verify.Check) -> dict[str, float]:
