@@ -84,3 +84,29 @@ def test_chunk_bounds_cover_every_target_once_guided_or_fixed():
         assert sizes[-1] == 1
     assert [y - x for x, y in chunk_bounds(60, 2)][:3] == [15, 12, 9]  # ceil(left / 4)
     assert [y - x for x, y in chunk_bounds(10, 2, chunksize=4)] == [4, 4, 2]
+
+
+def _blas_threads(_: int = 0) -> int:
+    from threadpoolctl import threadpool_info
+
+    return max(i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas")
+
+
+def test_a_pool_worker_runs_blas_on_one_thread_and_leaves_this_process_alone(robot):
+    """After warm-up, each process-pool worker's BLAS has one thread (two workers' OpenBLAS
+    pools spun against each other on 2 cores); a thread executor, which runs in this very
+    process, leaves this process's BLAS threads as they were."""
+    import concurrent.futures as cf
+
+    from casadi_interp.batch.pool import warm_up
+
+    before = _blas_threads()
+    pool = process_pool(2)
+    try:
+        warm_up(pool, robot)
+        assert list(pool.map(_blas_threads, range(4))) == [1] * 4
+    finally:
+        pool.shutdown(wait=True)
+    with cf.ThreadPoolExecutor(1) as ex:
+        warm_up(ex, robot)
+    assert _blas_threads() == before

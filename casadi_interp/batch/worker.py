@@ -11,12 +11,14 @@ from __future__ import annotations
 
 import dataclasses
 import logging
+import multiprocessing
 import os
 import threading
 import time
 from collections.abc import Mapping
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from ..planning.planner import Planner
 from ..results.serialize import result_to_dict, robot_from_dict, robot_to_dict
@@ -75,7 +77,23 @@ _WORKER_PLANNERS: dict[tuple, Planner] = {}
 _WORKER_ROBOTS: dict[str, Robot] = {}
 
 
+#: the worker process's BLAS thread pools held at one thread (threadpoolctl; set once)
+_BLAS: list = []
+
+
+def _one_blas_thread() -> None:
+    """A worker's BLAS runs single-threaded: its matrices are ~36×36, and two workers' OpenBLAS
+    pools (one thread per core each) spun against each other and the other worker's plans on
+    a 2-core machine (bench_batch.py --n 200: each plan in a worker 1.7× the serial one, the
+    pool 1.20× serial; with one BLAS thread 1.39×).
+    Only in a child process (a pool's or a Dask nanny's worker): a thread executor's workers
+    share the caller's own process, whose BLAS is the caller's to set."""
+    if not _BLAS and multiprocessing.parent_process() is not None:
+        _BLAS.append(threadpool_limits(limits=1, user_api="blas"))
+
+
 def _worker_planner(robot_d: Mapping, options: dict) -> Planner:
+    _one_blas_thread()
     fp = robot_d["fingerprint"]
     # per thread: a planner's back-ends hold evaluation buffers (a Dask worker may run threads)
     key = (fp, repr(sorted(options.items())), threading.get_ident())
