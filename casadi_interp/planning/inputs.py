@@ -59,20 +59,32 @@ def start_state(robot: Robot, order: int, q0, start) -> np.ndarray:
     revolute = [j.kind == "revolute" for j in robot.joints]
     given = "q0" if q0 is not None else "start[0] (q)" if start is not None else ""
     degrees = bool(given) and check_angles(X0[0], given, angular=revolute)
-    for j, nm in enumerate(robot.joint_names):
-        q = X0[0, j]
-        if not (robot.q_min[j] - START_TOL <= q <= robot.q_max[j] + START_TOL):
+    beyond = first_beyond(robot, X0[0], X0[1] if order >= 2 else None)
+    if beyond is not None:
+        j, what = beyond
+        nm = robot.joint_names[j]
+        if what == "position":
             raise InputError(
-                f"start position of joint {j + 1} ({nm!r}) is {q:.6g} rad, outside its limits"
-                f" [{robot.q_min[j]:.6g}, {robot.q_max[j]:.6g}]"
+                f"start position of joint {j + 1} ({nm!r}) is {X0[0, j]:.6g} rad, outside its"
+                f" limits [{robot.q_min[j]:.6g}, {robot.q_max[j]:.6g}]"
                 + (" (degrees? angles are in rad)" if degrees else "")
             )
-        if order >= 2 and abs(X0[1, j]) > robot.v_max[j] * (1 + START_TOL):
-            raise InputError(
-                f"start velocity of joint {j + 1} ({nm!r}) is {X0[1, j]:.6g} rad/s, beyond"
-                f" v_max = {robot.v_max[j]:.6g}"
-            )
+        raise InputError(
+            f"start velocity of joint {j + 1} ({nm!r}) is {X0[1, j]:.6g} rad/s, beyond"
+            f" v_max = {robot.v_max[j]:.6g}"
+        )
     return X0
+
+
+def first_beyond(robot: Robot, q: np.ndarray, qd: np.ndarray | None) -> tuple[int, str] | None:
+    """The first joint (index, "position" or "velocity") whose q lies outside its limits or
+    whose q̇ (if given) exceeds v_max, by more than START_TOL; None if none does."""
+    for j in range(robot.dof):
+        if not (robot.q_min[j] - START_TOL <= q[j] <= robot.q_max[j] + START_TOL):
+            return j, "position"
+        if qd is not None and abs(qd[j]) > robot.v_max[j] * (1 + START_TOL):
+            return j, "velocity"
+    return None
 
 
 def duration_of(duration) -> float:
@@ -111,19 +123,21 @@ def _obstacles(obstacles) -> tuple:
 def check_joint_goal(robot: Robot, g: JointTarget, what: str) -> None:
     """TargetError when a joint-space goal lies outside the joint limits or its velocity
     beyond v_max: no trajectory can end (or pass) there, whatever the duration."""
-    unit = ["rad" if j.kind == "revolute" else "m" for j in robot.joints]
-    for j, nm in enumerate(robot.joint_names):
-        q = g.q[j]
-        if not (robot.q_min[j] - START_TOL <= q <= robot.q_max[j] + START_TOL):
-            raise TargetError(
-                f"{what}: JointTarget.q[{j}] (joint {j + 1}, {nm!r}) is {q:.6g} {unit[j]},"
-                f" outside its limits [{robot.q_min[j]:.6g}, {robot.q_max[j]:.6g}]"
-            )
-        if g.qd is not None and abs(g.qd[j]) > robot.v_max[j] * (1 + START_TOL):
-            raise TargetError(
-                f"{what}: JointTarget.qd[{j}] (joint {j + 1}, {nm!r}) is {g.qd[j]:.6g}"
-                f" {unit[j]}/s, beyond v_max = {robot.v_max[j]:.6g}"
-            )
+    beyond = first_beyond(robot, g.q, g.qd)
+    if beyond is None:
+        return
+    j, kind = beyond
+    nm, unit = robot.joint_names[j], "rad" if robot.joints[j].kind == "revolute" else "m"
+    if kind == "position":
+        raise TargetError(
+            f"{what}: JointTarget.q[{j}] (joint {j + 1}, {nm!r}) is {g.q[j]:.6g} {unit},"
+            f" outside its limits [{robot.q_min[j]:.6g}, {robot.q_max[j]:.6g}]"
+        )
+    assert g.qd is not None  # a velocity is beyond only where one was given
+    raise TargetError(
+        f"{what}: JointTarget.qd[{j}] (joint {j + 1}, {nm!r}) is {g.qd[j]:.6g}"
+        f" {unit}/s, beyond v_max = {robot.v_max[j]:.6g}"
+    )
 
 
 def collision_spec(robot: Robot, obstacles, floor, self_collision, clearance, radii,

@@ -221,7 +221,7 @@ class Planner(AttemptLoop):
         if duration == "min":
             return plan_min_time(self, case, max_duration, t_start, raise_on_failure)
         best, records, build_time = self._attempt_all_c(case)
-        if best is None or not best.check.ok:  # from a moving start: a finer grid
+        if best is None or not best.check.ok:  # a tight duration, a moving start: a finer grid
             case, best, bt = self._attempt_finer(case, best, records)
             build_time += bt
         if best is not None and best.check.ok and case.spec.formulation == "reach":
