@@ -64,14 +64,14 @@ def test_build_cache_is_per_thread_and_evicts_the_least_recently_used(built):
     assert again.build_time > 0 and len(made) == n + attempt._BUILT_MAX + 1
 
 
-def test_wrapped_loss_compares_the_euler_rows_modulo_2pi(built):
+def test_loss_of_is_the_residuals_sum_of_squares_euler_rows_modulo_2pi(built):
     problem = built[0].problem
     rng = np.random.default_rng(3)
     p = problem.parameters(np.zeros((2, 6)), ci.paper_target(), 2.0)
     for _ in range(5):
         x = rng.normal(size=problem.n_x) * 3
         r = np.asarray(problem.residual_fn(x, p)).ravel()
-        r[3:6] = np.angle(np.exp(1j * r[3:6]))  # the nearest equivalent angle, independently
+        assert np.all(np.abs(r[3:6]) <= np.pi)  # the Euler differences, wrapped
         assert problem.loss(x, p) == pytest.approx(float(r @ r), rel=1e-10)
         assert attempt.loss_of(built[0], x, p) == problem.loss(x, p)
 

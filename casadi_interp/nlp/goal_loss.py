@@ -14,13 +14,13 @@ from .transcription import goal_residual_function
 
 
 class GoalLoss:
-    """Σ residual² of the goals at their times, at (controls x, parameters p); the Euler-angle
-    rows (:attr:`angle_rows`) compared modulo 2π."""
+    """Σ residual² of the goals at their times, at (controls x, parameters p) (the Euler-angle
+    differences of a full goal modulo 2π: :meth:`~casadi_interp.task.goal.GoalSpec.residual`)."""
 
     def __init__(self, robot: Robot, goals: tuple[GoalSpec, ...], layout: ParameterLayout,
                  intervals: int):  # fmt: skip
         self.layout, self.intervals = layout, intervals
-        self.residual_fn, self.angle_rows = goal_residual_function(robot, goals, layout.n_goal)
+        self.residual_fn = goal_residual_function(robot, goals, layout.n_goal)
         self._residual = Buffered(self.residual_fn)  # its buffers: one Problem per thread
 
     def __call__(self, x: np.ndarray, p: np.ndarray) -> float:
@@ -30,6 +30,4 @@ class GoalLoss:
         U = np.asarray(x, float).reshape(k, m)
         D = np.einsum("rgc,cj->rgj", Cx, X0) + np.einsum("rgi,ij->rgj", Cu, U)
         r = self._residual(D[0], D[1], gp)[0].ravel()
-        a = self.angle_rows
-        r[a] = (r[a] + np.pi) % (2 * np.pi) - np.pi
         return float(r @ r)

@@ -287,13 +287,8 @@ class Problem:
     # ---- numeric helpers every engine shares --------------------------------------------------
     @graph_property
     def goal_loss(self) -> GoalLoss:
-        """The goals' loss, numeric (no symbolic build), Euler-angle rows modulo 2π."""
+        """The goals' loss, numeric (no symbolic build)."""
         return GoalLoss(self.robot, self.goals, self.layout, self.spec.intervals)
-
-    @property
-    def angle_rows(self) -> np.ndarray:
-        """Rows of the stacked residual that are Euler-angle differences (full exact goals)."""
-        return self.goal_loss.angle_rows
 
     def loss(self, x: np.ndarray, p: np.ndarray) -> float:
         """Σ residual² of the goals at their times (eq. 12), numeric: :attr:`goal_loss`."""

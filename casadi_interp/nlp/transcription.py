@@ -98,21 +98,17 @@ def path_rows(robot: Robot, paths: PathSpec, Q: Any, QD: Any, QDD: Any, numbers:
 
 
 def goal_residual_function(robot: Robot, goals: tuple[GoalSpec, ...],
-                           n_numbers: int) -> tuple[ca.Function, np.ndarray]:  # fmt: skip
-    """((QG (m, G), QDG (m, G), goal numbers) → the goals' residuals, stacked; the rows of
-    that stack that are Euler-angle differences (full exact goals, rows 3:6 of eq. 12))."""
+                           n_numbers: int) -> ca.Function:  # fmt: skip
+    """(QG (m, G), QDG (m, G), goal numbers) → the goals' residuals (:meth:`GoalSpec.residual`),
+    stacked."""
     m, G = robot.dof, len(goals)
     QG, QDG = ca.SX.sym("qg", m, G), ca.SX.sym("qdg", m, G)
     GP = ca.SX.sym("gp", n_numbers)
-    res, off, angles, n_res = [], 0, [], 0
+    res, off = [], 0
     for j, g in enumerate(goals):
         res.append(g.residual(robot, QG[:, j], QDG[:, j], GP[off: off + g.n_params]))
         off += g.n_params
-        if g.is_full:
-            angles += [n_res + 3, n_res + 4, n_res + 5]
-        n_res += res[-1].numel()
-    fn = ca.Function("goal_residual", [QG, QDG, GP], [ca.vertcat(*res)])
-    return fn, np.array(angles, int)
+    return ca.Function("goal_residual", [QG, QDG, GP], [ca.vertcat(*res)])
 
 
 def goal_rows(robot: Robot, goals: tuple[GoalSpec, ...], ends: list, numbers: Any,

@@ -196,14 +196,11 @@ def _ints(name: str, values) -> str:
 def _task_data(robot, spec: ProblemSpec, bes) -> list[str]:
     """The task's sizes and bounds, read from the back-ends: the goal rows' bounds
     (``SqpFunction.end_lo``/``end_hi``), the distance rows' (``rules.distance_bound``), the
-    smooth end's orders (``rules.smooth_end_orders``), stage 1's Euler-angle rows
-    (``Problem.angle_rows``) and, for the classic task, the fixed part of a full target's goal
-    numbers."""
+    smooth end's orders (``rules.smooth_end_orders``) and, for the classic task, the fixed
+    part of a full target's goal numbers."""
     b1, b2 = bes
     f1, f2 = b1.function, b2.function
     coll = b2.collision
-    angles = np.zeros(f1.ne, int)
-    angles[b1.problem.angle_rows] = 1
     orders = list(rules.smooth_end_orders(spec)) if b2.end == "smooth" else []
     gp = goal_params(Target(np.zeros(3), np.eye(3), np.zeros(3), np.zeros(3)), robot.dof)
     cl = classic(spec)
@@ -214,7 +211,7 @@ def _task_data(robot, spec: ProblemSpec, bes) -> list[str]:
             f"#define GP_OBS {b2.problem.n_goal_only}",
             f"#define CLEARANCE {_c(coll.clearance) if coll else '0.0'}",
             f"#define DIST_LO {_c(rules.distance_bound(coll.clearance)) if coll else '0.0'}",
-            _ints("SMOOTH_ORDERS", orders), _ints("S1_ANGLE", angles),
+            _ints("SMOOTH_ORDERS", orders),
             _arr("END_LO", f2.end_lo, "[NE2]"), _arr("END_HI", f2.end_hi, "[NE2]"),
             *([_arr("CLASSIC_GP", gp, "[NGP2]")] if cl else [])]  # fmt: skip
 

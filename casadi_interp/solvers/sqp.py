@@ -218,15 +218,9 @@ class SqpBackend:
         return self.reach_objective.evaluate(np.asarray(x, float), ctx, jac=False)[0]
 
     def loss(self, x, p, ctx=None):
-        """Σ residual² of the goals (eq. 12 for the paper's goal, Euler angles modulo 2π)."""
+        """Σ residual² of the goals (eq. 12 for the paper's goal)."""
         ctx = ctx or self._ctx(p)
-        blocks, loss = self.blocks(np.asarray(x, float), ctx, jac=False)
-        if self.spec.formulation == "paper" and self.goals[0].is_full:
-            r = blocks[-1].value.copy()
-            r[3:6] = (r[3:6] + np.pi) % (2 * np.pi) - np.pi
-            extra = r[12:]
-            return float(r[:12] @ r[:12] + extra @ extra)
-        return float(loss[0])
+        return float(self.blocks(np.asarray(x, float), ctx, jac=False)[1][0])
 
     def solve(self, x0: np.ndarray, p: np.ndarray, max_iter: int | None = None,
               max_elastic: int = 0, trace: list | None = None) -> SolveReport:  # fmt: skip
