@@ -50,12 +50,24 @@ X1_TOL = 1e-7
 #: (random target 80, trial 1: stalled at a local minimum, loss 6.3e-3, |Δf| / f = 5e-12,
 #: α 0.5 in Python, 1 in C; such a trial is dropped in both)
 TIE = 1e-10
+#: step lengths: a power of 2 from the backtracking, equal in both, except where stage 1's step
+#: bound starts the search at 1 / (the bound's ratio), which carries the step's own rounding
+#: (its ∞-norm agrees to ~1e-9 between the QP solvers, above): then to this, relative
+ALPHA_RTOL = 1e-8
+#: a stage-1 trial whose objective is at most this in both has solved eq. (12) (STAGE1_SOLVED
+#: is 1e-12): there the ℓ1 merit's μ·Σ viol of rows broken at rounding level (4e-16) outweighs
+#: f, and whether a step passes the Armijo test is rounding (random target 115, trial 0,
+#: iteration 12: f 1.4e-17 in both, α 0.5 in Python, 1 in C): its iterate is compared, what
+#: follows is not
+SETTLED = 1e-15
 
 
-def first_parting(py_rows, c_rows, xtol: float, ftol: float, tie: float = 0.0):
+def first_parting(py_rows, c_rows, xtol: float, ftol: float, tie: float = 0.0,
+                  settled: float = 0.0):  # fmt: skip
     """The first iteration (1-based) where the two traces part, and why; None if they agree
-    (with ``tie``: or if they part only once f changes by <= tie·|f| per iteration); after
-    an elastic step the iterates are compared to :data:`X_EL_TOL` if that is looser."""
+    (with ``tie``: or if they part only once f changes by <= tie·|f| per iteration; with
+    ``settled``: or only after an iterate, equal in both, where both objectives are <= it);
+    after an elastic step the iterates are compared to :data:`X_EL_TOL` if that is looser."""
     elastic = False
     for i, (a, b) in enumerate(zip(py_rows, c_rows), 1):
         tol = max(xtol, X_EL_TOL) if elastic else xtol
@@ -71,8 +83,10 @@ def first_parting(py_rows, c_rows, xtol: float, ftol: float, tie: float = 0.0):
         why = [f"x {dx:.1e}" if dx > tol else "", f"f {df:.1e}" if df > ftol else "",
                "kept" if a.kept != b["kept"] else "",
                "active" if a.active != b["active"] and not stop else "",
-               "alpha" if a.alpha != b["alpha"] else "",
+               "alpha" if abs(a.alpha - b["alpha"]) > ALPHA_RTOL * abs(a.alpha) else "",
                "elastic" if a.elastic != bool(b["elastic"]) else ""]  # fmt: skip
+        if settled and max(a.objective, b["objective"]) <= settled:
+            return (i, ", ".join(w for w in why[:2] if w)) if any(why[:2]) else None
         if any(why):
             return i, ", ".join(w for w in why if w)
     if len(py_rows) != len(c_rows):
@@ -108,7 +122,7 @@ def test_c_trace_equals_the_python_sqp_trace(irb120, fast_cache):  # noqa: F811
             tr: list = []
             b1.backend.solve(rules.perturbed_guess(t, b1.problem.n_x), p1, trace=tr)
             assert c1[0]["x"] == pytest.approx(tr[0].x, abs=0), name  # the same guesses
-            part = first_parting(tr, c1, X1_TOL, X1_TOL, TIE)
+            part = first_parting(tr, c1, X1_TOL, X1_TOL, TIE, SETTLED)
             assert part is None, (name, "stage 1 trial", t, part)
         c2 = [r for r in rows if r["stage"] == 2]
         if not c2:  # stage 1 stalled in both (the same trials and iterates, above)
@@ -140,3 +154,10 @@ def test_first_parting_names_the_iteration():
     assert first_parting(a, [crow(a[0]), crow(row(2, [1.0, 1.0], kept=4))], 1e-10, 1e-12) == (
         2, "kept")  # fmt: skip
     assert first_parting(a, [crow(a[0])], 1e-10, 1e-12) == (2, "2 vs 1 iterations")
+    # a settled objective: a different step length is no parting there, a different iterate is
+    low = [TraceRow(1, np.zeros(2), 1e-17, 0.0, 1e-7, 0.5, 3, 1, False)]
+    half = [crow(low[0]) | {"alpha": 1.0}]
+    assert first_parting(low, half, 1e-10, 1e-12) == (1, "alpha")
+    assert first_parting(low, half, 1e-10, 1e-12, settled=1e-15) is None
+    assert first_parting(low, [half[0] | {"x": np.ones(2)}], 1e-10, 1e-12,
+                         settled=1e-15)[0] == 1  # fmt: skip

@@ -32,6 +32,12 @@ STAGE1_TRIALS = 3
 STAGE1_SCALE = 0.1
 STAGE1_SOLVED = 1e-12
 STAGE1_STALLED = 1e-4
+#: stage 1's step bound: no Gauss–Newton step moves a revolute joint's position at T by more
+#: than STAGE1_STEP [rad] (a prismatic joint's by STAGE1_STEP / 2π of its range): the step's
+#: first trial length is cut to that (:func:`stage1_step`; ``sqp_core.Options.step_max``).
+#: Uncut, the first steps from a start far from the goal (the UR5's stretched q = 0 is
+#: singular) jumped 3-4 rad, onto branches the velocity limits then held in a local minimum
+STAGE1_STEP = 1.0
 #: the seeds of the perturbed guesses: GUESS_SEED + trial
 GUESS_SEED = 1000
 #: the ridge on the steered guess's quadratic (planning.seed.steer_controls; the C planner's
@@ -42,6 +48,14 @@ STEER_REG = 1e-12
 def perturbed_guess(trial: int, n: int, scale: float = STAGE1_SCALE) -> np.ndarray:
     """The ``trial``-th perturbed guess (n,): scale · N(0, 1), seeded GUESS_SEED + trial."""
     return scale * np.random.default_rng(GUESS_SEED + trial).standard_normal(n)
+
+
+def stage1_step(robot) -> np.ndarray:
+    """(m,) the largest change of each joint's q(T) per stage-1 step (:data:`STAGE1_STEP`)."""
+    span = robot.limits.q_max - robot.limits.q_min
+    prismatic = np.where(np.isfinite(span), STAGE1_STEP / (2 * np.pi) * span, np.inf)
+    return np.array([STAGE1_STEP if j.kind == "revolute" else float(p)
+                     for j, p in zip(robot.joints, prismatic)])  # fmt: skip
 
 
 #: the derivative the smoothness objective integrates, by name (jounce: the control, n)

@@ -183,6 +183,7 @@ def _data(robot, spec: ProblemSpec, fns, bes) -> str:
         _arr("LIM", [np.ones(m), lim.v_max, lim.a_max, lim.j_max], "[4][M]"),
         _arr("GLX", x, "[NGL]"), _arr("GLW", w, "[NGL]"),
         _arr("PERTURB", perturb, "[NTRIALS][K * M]"),
+        _arr("STEP1_MAX", bes[0].opts.step_max, "[M]"),
         "static const int REVOLUTE[M] = {"
         + ", ".join(str(int(j.kind == "revolute")) for j in robot.joints) + "};",
         *_task_data(robot, spec, bes),

@@ -77,6 +77,7 @@ class SqpBackend:
             # 236 of 250 failed trials end earlier, 3,155 of their 6,712 iterations saved; none
             # of 323 trials that reached loss < 1e-12 ever fell by less than 1.7 % over 3)
             self.opts.f_stall = PAPER_F_STALL
+            self.opts.step_max = rules.stage1_step(robot)
         n_obs = getattr(problem, "n_obstacle", 0)
         self.function = SqpFunction(robot, s, self.goals, self.collision, self.paths, n_obs,
                                     self.times, compiled)  # fmt: skip
@@ -176,6 +177,8 @@ class SqpBackend:
                            np.concatenate([b[1] for b in rows]), [a for b in rows for a in b[2]])
             if self.spec.formulation != "paper":
                 ctx |= self.reach_objective.context(X0, dt)
+            else:  # stage 1's step bound: each joint's q(T) = Σ_i gCu[0, 0, i] U[i, j]
+                ctx["step_map"] = np.kron(gCu[0, 0], np.eye(self.m))
             self._last_ctx = (key, ctx)
         return self._last_ctx[1] | {"gp": gp}
 
@@ -235,6 +238,8 @@ class SqpBackend:
             opts = dataclasses.replace(opts, max_iter=opts.max_iter if max_iter is None
                                        else max_iter, max_elastic=max_elastic)  # fmt: skip
         paper = self.spec.formulation == "paper"
+        if paper:
+            opts = dataclasses.replace(opts, step_map=ctx["step_map"])
         reg = GN_REG * np.eye(k * m)
 
         def evaluate(x, jac=True, lam=None, exact=False):

@@ -68,6 +68,10 @@ class Options:
     #: the exact model's steps crept (witnessed Panda targets, seeds 0-1, 30 each: every
     #: attempt's iterations 2,745 -> 2,474, the largest 224 -> 160; UR5 and IRB-120 the same)
     newton_feas: float = 0.0
+    #: a step bound: the line search starts at α = min(1, min_i step_max_i / |(step_map d)_i|)
+    #: (None: at 1). Stage 1 bounds each joint's change of q(T) (``rules.stage1_step``)
+    step_map: np.ndarray | None = None
+    step_max: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -220,6 +224,10 @@ def solve(evaluate, x0, lo, hi, opts: Options | None = None,
             it -= 1
             break
         alpha, accepted = 1.0, False
+        if o.step_map is not None:
+            ratio = float((np.abs(o.step_map @ d) / o.step_max).max())
+            if ratio > 1.0:
+                alpha = 1.0 / ratio
         for _ in range(o.max_backtracks):
             xt = x + alpha * d
             ft, _, _, gt, _, _ = evaluate(xt, jac=False)
