@@ -99,9 +99,16 @@ def knot_states(start: Any, controls: Any, dt: float) -> np.ndarray:
         raise InputError(
             f"controls must have shape (intervals >= 1, dof={m}) to match start, got {u.shape}"
         )
-    a_mat, b_vec = transition_matrices(n, step)
-    out = np.empty((u.shape[0] + 1, n, m))
+    return stepped(x0, u, step)
+
+
+def stepped(x0: np.ndarray, u: np.ndarray, dt: float) -> np.ndarray:
+    """:func:`knot_states` of inputs it has validated: x0 (n, m) and u (k, m) finite float
+    arrays, dt > 0 (a trajectory checks its own once)."""
+    a_mat, b_vec = transition_matrices(x0.shape[0], dt)
+    bu = b_vec[None, :, None] * u[:, None, :]  # B u_i of every interval, (k, n, m)
+    out = np.empty((u.shape[0] + 1, *x0.shape))
     out[0] = x0
     for i in range(u.shape[0]):
-        out[i + 1] = a_mat @ out[i] + b_vec[:, None] * u[i]
+        np.add(a_mat @ out[i], bu[i], out=out[i + 1])
     return out

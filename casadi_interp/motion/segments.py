@@ -59,6 +59,8 @@ def splice_trajectories(first, t: float, other) -> SegmentedTrajectory:
 def clip_times(t: Any, duration: float) -> np.ndarray:
     """``t`` (a real scalar or 1-D array) as a 1-D float array within [0, duration], round-off
     beyond the ends (1e-12 relative) clipped; InputError otherwise."""
+    if type(t) is float and 0.0 <= t <= duration:  # one time within: nothing to check
+        return np.array([t])
     try:
         raw = np.asarray(t)
     except Exception as exc:  # pragma: no cover - exotic array-likes

@@ -14,7 +14,7 @@ import numpy as np
 from ..errors import InputError
 from . import dense
 from .integrator import as_finite_matrix, check_dt
-from .lifted import knot_states
+from .lifted import stepped
 from .segments import Derivatives, SegmentedTrajectory, clip_times, splice_trajectories
 
 __all__ = ["Trajectory"]
@@ -70,6 +70,7 @@ class Trajectory(Derivatives):
     robot: object | None = field(default=None, compare=False, repr=False)
     _knots: np.ndarray = field(init=False, repr=False, compare=False)
     _knot_times: np.ndarray = field(init=False, repr=False, compare=False)
+    _knot_list: tuple = field(init=False, repr=False, compare=False)  # for bisect
 
     def __post_init__(self) -> None:
         duration = check_dt(self.duration, "duration")
@@ -89,8 +90,9 @@ class Trajectory(Derivatives):
         object.__setattr__(self, "duration", duration)
         object.__setattr__(self, "start", _readonly(start))
         object.__setattr__(self, "controls", _readonly(controls))
-        object.__setattr__(self, "_knots", _readonly(knot_states(start, controls, dt)))
+        object.__setattr__(self, "_knots", _readonly(stepped(start, controls, dt)))
         object.__setattr__(self, "_knot_times", _readonly(times))
+        object.__setattr__(self, "_knot_list", tuple(times.tolist()))
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, Trajectory):
@@ -159,6 +161,8 @@ class Trajectory(Derivatives):
             InputError: ``t`` is not real, not finite, has ndim > 1, or lies outside [0, T].
         """
         times = self._times(t)
+        if times.size == 1:  # one time (a goal's, the end): the same Horner steps on one row
+            return self._at(float(times[0]))[None]
         n, k = self.order, self.intervals
         idx = np.searchsorted(self._knot_times, times, side="right") - 1
         np.clip(idx, 0, k - 1, out=idx)
@@ -181,12 +185,17 @@ class Trajectory(Derivatives):
         (the same Horner steps on one row)."""
         if np.ndim(t) != 0:
             raise InputError(f"t: expected one time [s], got shape {np.shape(t)}")
-        ts = float(self._times(t)[0])
-        n, k = self.order, self.intervals
-        i = min(max(bisect.bisect_right(self._knot_times.tolist(), ts) - 1, 0), k - 1)
-        s = ts - float(self._knot_times[i])
+        return self._at(float(self._times(t)[0]))[: self.order]
+
+    def _at(self, ts: float) -> np.ndarray:
+        """q, …, q^(n) (n+1, dof) at one time ts within [0, T]: :meth:`sample`'s Horner steps
+        on the rows of its interval (a knot time belongs to the interval it starts)."""
+        n, k = self.start.shape[0], self.controls.shape[0]
+        i = min(max(bisect.bisect_right(self._knot_list, ts) - 1, 0), k - 1)
+        s = ts - self._knot_list[i]
         x, u = self._knots[i], self.controls[i]
-        out = np.empty((n, self.dof))
+        out = np.empty((n + 1, u.shape[0]))
+        out[n] = u
         for d in range(n - 1, -1, -1):
             acc = u
             for p in range(n - d, 0, -1):

@@ -69,6 +69,8 @@ def supported(spec: ProblemSpec) -> bool:
 
 def _structure(spec: ProblemSpec) -> ProblemSpec:
     """The cache key's spec: a classic TaskSpec is the paper's goal (task None)."""
+    if spec.task is None:
+        return spec
     return dataclasses.replace(spec, task=None) if classic(spec) else spec
 
 

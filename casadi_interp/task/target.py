@@ -257,9 +257,25 @@ class Waypoint:
         return cls(d["time"], target_from_dict(d["target"]))
 
 
+#: reach_radius per robot fingerprint (the base, the joints' origins, the tool and the limits
+#: are in it), so that a plan's workspace check costs a lookup
+_REACH: dict[str, tuple[np.ndarray, float]] = {}
+_REACH_MAX = 64
+
+
 def reach_radius(robot) -> tuple[np.ndarray, float]:
     """A sphere (centre, radius) that contains every flange position the chain can reach:
-    centred on the first joint's axis point, radius the sum of every later link offset."""
+    centred on the first joint's axis point, radius the sum of every later link offset
+    (the centre read-only; cached per robot fingerprint)."""
+    hit = _REACH.get(robot.fingerprint)
+    if hit is None:
+        if len(_REACH) >= _REACH_MAX:
+            _REACH.clear()
+        hit = _REACH[robot.fingerprint] = _reach_radius(robot)
+    return hit
+
+
+def _reach_radius(robot) -> tuple[np.ndarray, float]:
     T = robot.base @ robot.joints[0].origin
     centre = T[:3, 3]
     r = sum(np.linalg.norm(j.origin[:3, 3]) for j in robot.joints[1:])
@@ -267,6 +283,8 @@ def reach_radius(robot) -> tuple[np.ndarray, float]:
     for i, j in enumerate(robot.joints):
         if j.kind == "prismatic":
             r += max(abs(robot.q_min[i]), abs(robot.q_max[i]))
+    centre = centre.copy()
+    centre.setflags(write=False)
     return centre, float(r)
 
 
