@@ -76,7 +76,7 @@ def as_finite_matrix(value: Any, name: str) -> np.ndarray:
         raw = np.asarray(value)
     except Exception as exc:  # pragma: no cover - exotic array-likes
         raise InputError(f"{name} must be a 2-D array of finite numbers, got {value!r}") from exc
-    if raw.dtype == object or np.iscomplexobj(raw) or raw.dtype.kind not in "biuf":
+    if raw.dtype.kind not in "biuf":  # object, complex, strings, …
         raise InputError(f"{name} must be a 2-D array of real numbers, got dtype {raw.dtype}")
     if raw.ndim != 2:
         raise InputError(f"{name} must be a 2-D array, got shape {raw.shape}")

@@ -26,7 +26,7 @@ class GoalLoss:
     def __call__(self, x: np.ndarray, p: np.ndarray) -> float:
         n, k, m = self.layout.order, self.intervals, self.layout.dof
         X0, gp, times, T = self.layout.unpack(p)
-        Cx, Cu = time_maps(n, k, T / k, np.r_[T, times])
+        Cx, Cu = time_maps(n, k, T / k, [T, *times.tolist()])  # (np.r_: ~8 us a call)
         U = np.asarray(x, float).reshape(k, m)
         D = np.einsum("rgc,cj->rgj", Cx, X0) + np.einsum("rgi,ij->rgj", Cu, U)
         r = self._residual(D[0], D[1], gp)[0].ravel()
