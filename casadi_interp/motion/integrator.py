@@ -116,9 +116,8 @@ def taylor_matrices(order: int, s: Any) -> tuple[Any, Any]:
     """
     n = check_positive_int(order, "order")
     s = _as_scalar(s, "s")
-    inv_fact = [1.0 / math.factorial(p) for p in range(n + 1)]
-
     if isinstance(s, (ca.SX, ca.MX)):
+        inv_fact = [1.0 / math.factorial(p) for p in range(n + 1)]
         cls = type(s)
         powers: list[Any] = [cls(1.0), s]
         for _ in range(2, n + 1):

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from .._util import readonly
 from ..errors import TargetError
 from .paper import paper_euler
 from .target import JointTarget, Target
@@ -177,6 +178,10 @@ def _basis(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return e1, e2  # (np.cross: ~50 us a call, a tenth of a compiled plan's Python)
 
 
+#: the basis of the default axis (z), the one most targets have (an axis= target's is made)
+_Z_BASIS = tuple(readonly(e) for e in _basis(np.array([0.0, 0.0, 1.0])))
+
+
 def goal_params(target: Target | JointTarget, dof: int) -> np.ndarray:
     """The numbers of ``target`` in the layout :meth:`GoalSpec.rows` reads."""
     gp = np.zeros(_BASE + 2 * dof)
@@ -193,9 +198,12 @@ def goal_params(target: Target | JointTarget, dof: int) -> np.ndarray:
         gp[_V] = target.linear_velocity
     if target.angular_velocity is not None:
         gp[_W] = target.angular_velocity
-    a = target.axis if target.axis is not None else np.array([0.0, 0.0, 1.0])
-    gp[_A] = a
-    gp[_E1], gp[_E2] = _basis(np.asarray(a, float))
+    if target.axis is None:
+        gp[_A] = 0.0, 0.0, 1.0
+        gp[_E1], gp[_E2] = _Z_BASIS
+    else:
+        gp[_A] = target.axis
+        gp[_E1], gp[_E2] = _basis(np.asarray(target.axis, float))
     gp[_TOL] = target.position_tolerance, target.orientation_tolerance
     return gp
 

@@ -257,19 +257,16 @@ class Waypoint:
         return cls(d["time"], target_from_dict(d["target"]))
 
 
-#: reach_radius per robot fingerprint (the base, the joints' origins, the tool and the limits
-#: are in it), so that a plan's workspace check costs a lookup
-_REACH: dict[str, tuple[np.ndarray, float]] = {}
-_REACH_MAX = 64
+_REACH: dict[str, tuple[np.ndarray, float]] = {}  # reach_radius per robot fingerprint
 
 
 def reach_radius(robot) -> tuple[np.ndarray, float]:
     """A sphere (centre, radius) that contains every flange position the chain can reach:
     centred on the first joint's axis point, radius the sum of every later link offset
-    (the centre read-only; cached per robot fingerprint)."""
+    (cached per robot fingerprint, the centre read-only)."""
     hit = _REACH.get(robot.fingerprint)
     if hit is None:
-        if len(_REACH) >= _REACH_MAX:
+        if len(_REACH) >= 64:  # bounded: another thread's clear costs a recomputation only
             _REACH.clear()
         hit = _REACH[robot.fingerprint] = _reach_radius(robot)
     return hit
@@ -283,9 +280,7 @@ def _reach_radius(robot) -> tuple[np.ndarray, float]:
     for i, j in enumerate(robot.joints):
         if j.kind == "prismatic":
             r += max(abs(robot.q_min[i]), abs(robot.q_max[i]))
-    centre = centre.copy()
-    centre.setflags(write=False)
-    return centre, float(r)
+    return readonly(centre), float(r)
 
 
 def unreachable_reason(robot, target: Target | JointTarget) -> str:
