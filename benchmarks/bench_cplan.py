@@ -14,8 +14,9 @@ loaded by ctypes, judged by verify.check) against the in-memory planner, interle
 (median of --inproc-reps plans each) and --inproc-targets witnessed random targets
 (benchmarks/random_targets.py, seed 0; one plan each), medians and ratios, the first build (a
 fresh cache: Planner(codegen=True) and its first plan, of which the C planner's compile), what a
-compiled Table IV plan spends where (ci_plan, making the Trajectory, verify.check, the rest), and
-a yardstick of issue #21: one plain warm Ipopt solve of Table IV's reach NLP (CasADi defaults).
+compiled Table IV plan spends where (ci_plan_p with its dense check, the Trajectory,
+verify.goals_only, the rest), and a yardstick of issue #21: one plain warm Ipopt solve of Table
+IV's reach NLP (CasADi defaults).
 Targets: Table IV with codegen=True ≤ 2.5 ms and ≥ 5x faster than in memory, the same controls
 as the standalone C planner.
 
@@ -200,11 +201,18 @@ def inprocess(robot, standalone: CPlanner, reps: int, n_targets: int) -> list[st
     # where a compiled Table IV plan spends its time
     X0 = np.zeros((4, 6))
     (_, U, _), t_c = timed(lambda: c_planner.plan(tgt, X0, T), reps)
-    # what codegen=True runs: ci_plan_p without the C's dense check (verify.check decides)
+    # what codegen=True runs on Table IV (no workspace, no path constraints): ci_plan_p with
+    # the C's dense check, then the goals by verify.goals_only (verify.check decides only a
+    # task with them, after ci_plan_p without the dense check)
     p4 = comp._build(ProblemSpec(), "sqp").problem.parameters(X0, tgt, T, (), None, None)
+    (_, U_d, info_d), t_d = timed(lambda: c_planner.plan_p(p4), reps)
     (_, U_p, _), t_p = timed(lambda: c_planner.plan_p(p4, dense_check=False), reps)
-    assert np.array_equal(U_p, U), "ci_plan_p without the dense check planned otherwise"
+    assert np.array_equal(U_p, U) and np.array_equal(U_d, U), "ci_plan_p planned otherwise"
     traj, t_traj = timed(lambda: Trajectory(T, X0, U, robot=robot), reps)
+    ratios = {k: info_d[f"max_ratio_{k}"]
+              for k in ("position", "velocity", "acceleration", "jerk", "torque")}
+    _, t_goal = timed(lambda: verify.goals_only(traj, robot, tgt, ratios,
+                                                info_d["dense_samples"]), reps)  # fmt: skip
     _, t_chk = timed(lambda: verify.check(traj, robot, tgt), reps)
     rows, same, by_c = [], 0, 0
     for target, _, _ in witnessed_targets(robot, n_targets, 0):
@@ -238,12 +246,16 @@ def inprocess(robot, standalone: CPlanner, reps: int, n_targets: int) -> list[st
         f"Table IV controls: codegen=True vs the standalone C planner (-O2 build of the same"
         f" sources) max |dU| = {same_alone:.1e}; vs in memory {diff_mem:.1e}. Random targets:"
         f" same status {same}/{n_targets}, planned by the C attempt {by_c}/{n_targets}.",
-        f"A compiled Table IV plan (median of {reps}): ci_plan_p without the C's dense check"
-        f" (what codegen=True runs) {1e3 * med(t_p):.2f} ms (ci_plan with it"
-        f" {1e3 * med(t_c):.2f} ms), Trajectory {1e3 * med(t_traj):.2f} ms, verify.check"
-        f" {1e3 * med(t_chk):.2f} ms, the rest of Planner.plan"
-        f" {1e3 * (t4c - med(t_p) - med(t_traj) - med(t_chk)):.2f} ms"
-        " (case, parameters, result, loss and objective).",
+        f"A compiled Table IV plan (median of {reps} each, back to back): ci_plan_p with the"
+        f" C's dense check (what codegen=True runs here) {1e3 * med(t_d):.2f} ms (without it"
+        f" {1e3 * med(t_p):.2f} ms; ci_plan {1e3 * med(t_c):.2f} ms), Trajectory"
+        f" {1e3 * med(t_traj):.2f} ms, verify.goals_only {1e3 * med(t_goal):.2f} ms"
+        f" (verify.check, which a task with a workspace or path constraints runs instead:"
+        f" {1e3 * med(t_chk):.2f} ms); the rest of an interleaved Planner.plan"
+        f" {1e3 * (t4c - med(t_d) - med(t_traj) - med(t_goal)):.2f} ms, back to back"
+        f" {1e3 * (med(tb) - med(t_d) - med(t_traj) - med(t_goal)):.2f} ms"
+        " (case, parameters, result, loss and objective, and the caches refilled after"
+        " the other plan).",
         f"Yardstick (benchmarks/yardstick.py: plain warm Ipopt on the frozen Table IV reach"
         f" NLP): {1e3 * yard:.0f} ms;"
         f" codegen=True Table IV = {t4c / yard:.4f} of it (target 2 ms / 200 ms = 0.01),"
