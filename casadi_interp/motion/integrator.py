@@ -81,7 +81,7 @@ def as_finite_matrix(value: Any, name: str) -> np.ndarray:
     if raw.ndim != 2:
         raise InputError(f"{name} must be a 2-D array, got shape {raw.shape}")
     out = np.array(raw, dtype=float, copy=True)
-    if not np.all(np.isfinite(out)):
+    if not np.isfinite(out).all():
         bad = tuple(int(i) for i in np.argwhere(~np.isfinite(out))[0])
         raise InputError(f"{name} must contain only finite values, got {out[bad]!r} at {bad}")
     return out
@@ -170,6 +170,13 @@ def transition_matrices(order: int, dt: Any) -> tuple[Any, Any]:
         dt = check_dt(dt)
     e_mat, f_vec = taylor_matrices(n, dt)
     return e_mat[:n, :], f_vec[:n]
+
+
+def checked_transition(order: int, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`transition_matrices` (numpy) of an ``order`` ≥ 1 and a float ``dt`` > 0 the
+    caller has checked: the same read-only cached arrays, without checking them again."""
+    e_mat, f_vec = _taylor_numeric(order, dt)
+    return e_mat[:order], f_vec[:order]
 
 
 # ---- the maps of eq. (9) at arbitrary times and at constraint points (the dense SQP's) ----

@@ -3,12 +3,19 @@ the whole horizon (eqs. 9-11) and the knot states by stepping eq. (5)."""
 
 from __future__ import annotations
 
+import functools
 from typing import Any
 
 import numpy as np
 
 from ..errors import InputError
-from .integrator import as_finite_matrix, check_dt, check_positive_int, transition_matrices
+from .integrator import (
+    as_finite_matrix,
+    check_dt,
+    check_positive_int,
+    checked_transition,
+    transition_matrices,
+)
 
 __all__ = ["block_diagonal", "knot_states", "lifted_maps"]
 
@@ -105,10 +112,37 @@ def knot_states(start: Any, controls: Any, dt: float) -> np.ndarray:
 def stepped(x0: np.ndarray, u: np.ndarray, dt: float) -> np.ndarray:
     """:func:`knot_states` of inputs it has validated: x0 (n, m) and u (k, m) finite float
     arrays, dt > 0 (a trajectory checks its own once)."""
-    a_mat, b_vec = transition_matrices(x0.shape[0], dt)
+    a_mat, b_vec = checked_transition(x0.shape[0], float(dt))
     bu = b_vec[None, :, None] * u[:, None, :]  # B u_i of every interval, (k, n, m)
     out = np.empty((u.shape[0] + 1, *x0.shape))
     out[0] = x0
     for i in range(u.shape[0]):
         np.add(a_mat @ out[i], bu[i], out=out[i + 1])
+    return out
+
+
+def horner(x: np.ndarray, u: np.ndarray, s: float) -> np.ndarray:
+    """q, …, q^(n) (n+1, m) a time s into an interval from its knot state x (n, m) and control
+    u (m,): derivative d takes n − d Horner steps q^(d) = x[d] + s/1 (x[d+1] + s/2 (… +
+    s/(n−d) u)); step j of every row adds the same x[n−1−j] (times s/(n−d−j)), so the rows
+    still running step together, each by the same multiplications and additions as
+    Trajectory.sample's one at a time (bit for bit)."""
+    n = x.shape[0]
+    out = np.empty((n + 1, u.shape[0]))
+    out[:] = u
+    c = s / _horner_divisors(n)  # c[j, d] = s / (n − d − j) while row d runs
+    for j in range(n):
+        rows = out[: n - j]
+        np.multiply(rows, c[j, : n - j, None], out=rows)
+        np.add(x[n - 1 - j], rows, out=rows)
+    return out
+
+
+@functools.lru_cache(maxsize=16)
+def _horner_divisors(n: int) -> np.ndarray:
+    """(n, n) P[j, d] = n − d − j where derivative d's Horner step j runs (d < n − j), else 1
+    (read-only)."""
+    j, d = np.indices((n, n))
+    out = np.where(d < n - j, n - d - j, 1).astype(float)
+    out.setflags(write=False)
     return out

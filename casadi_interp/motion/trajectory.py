@@ -14,7 +14,7 @@ import numpy as np
 from ..errors import InputError
 from . import dense
 from .integrator import as_finite_matrix, check_dt
-from .lifted import stepped
+from .lifted import horner, stepped
 from .segments import Derivatives, SegmentedTrajectory, clip_times, splice_trajectories
 
 __all__ = ["Trajectory"]
@@ -71,6 +71,9 @@ class Trajectory(Derivatives):
     _knots: np.ndarray = field(init=False, repr=False, compare=False)
     _knot_times: np.ndarray = field(init=False, repr=False, compare=False)
     _knot_list: tuple = field(init=False, repr=False, compare=False)  # for bisect
+    #: q, …, q^(n) at t = T, made on first use (the goal check and the nearest-turn test of
+    #: a plan both read the end)
+    _end: np.ndarray | None = field(init=False, default=None, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         duration = check_dt(self.duration, "duration")
@@ -93,6 +96,7 @@ class Trajectory(Derivatives):
         object.__setattr__(self, "_knots", _readonly(stepped(start, controls, dt)))
         object.__setattr__(self, "_knot_times", _readonly(times))
         object.__setattr__(self, "_knot_list", tuple(times.tolist()))
+        object.__setattr__(self, "_end", None)
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, Trajectory):
@@ -188,19 +192,16 @@ class Trajectory(Derivatives):
         return self._at(float(self._times(t)[0]))[: self.order]
 
     def _at(self, ts: float) -> np.ndarray:
-        """q, …, q^(n) (n+1, dof) at one time ts within [0, T]: :meth:`sample`'s Horner steps
-        on the rows of its interval (a knot time belongs to the interval it starts)."""
-        n, k = self.start.shape[0], self.controls.shape[0]
-        i = min(max(bisect.bisect_right(self._knot_list, ts) - 1, 0), k - 1)
-        s = ts - self._knot_list[i]
-        x, u = self._knots[i], self.controls[i]
-        out = np.empty((n + 1, u.shape[0]))
-        out[n] = u
-        for d in range(n - 1, -1, -1):
-            acc = u
-            for p in range(n - d, 0, -1):
-                acc = x[d + p - 1] + acc * (s / p)
-            out[d] = acc
+        """q, …, q^(n) (n+1, dof) at one time ts within [0, T] (a new array): :meth:`sample`'s
+        Horner steps on the rows of its interval (a knot time belongs to the interval it
+        starts, :func:`.lifted.horner`); the end (ts = T) made once, then copied."""
+        end = ts == self.duration
+        if end and self._end is not None:
+            return self._end.copy()
+        i = min(max(bisect.bisect_right(self._knot_list, ts) - 1, 0), self.controls.shape[0] - 1)
+        out = horner(self._knots[i], self.controls[i], ts - self._knot_list[i])
+        if end:
+            object.__setattr__(self, "_end", _readonly(out.copy()))
         return out
 
     def torques(self, t: Any) -> np.ndarray:
