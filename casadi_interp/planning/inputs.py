@@ -53,12 +53,11 @@ def start_state(robot: Robot, order: int, q0, start) -> np.ndarray:
                 f"robot {robot.name!r} has no home configuration and q = 0 is outside the limits"
                 f" of joint {', '.join(bad)}: pass the start configuration as q0 (or start)"
             )
-    if not np.all(np.isfinite(X0)):
+    if not np.isfinite(X0).all():
         r, j = np.argwhere(~np.isfinite(X0))[0]
         raise InputError(f"start[{r}][{j}] (joint {robot.joint_names[j]!r}) is {X0[r, j]}")
-    revolute = [j.kind == "revolute" for j in robot.joints]
     given = "q0" if q0 is not None else "start[0] (q)" if start is not None else ""
-    degrees = bool(given) and check_angles(X0[0], given, angular=revolute)
+    degrees = bool(given) and check_angles(X0[0], given, angular=_revolute(robot))
     beyond = first_beyond(robot, X0[0], X0[1] if order >= 2 else None)
     if beyond is not None:
         j, what = beyond
@@ -76,15 +75,23 @@ def start_state(robot: Robot, order: int, q0, start) -> np.ndarray:
     return X0
 
 
+def _revolute(robot: Robot) -> list[bool]:
+    """Which joints are revolute (their angles checked for degrees)."""
+    return [j.kind == "revolute" for j in robot.joints]
+
+
 def first_beyond(robot: Robot, q: np.ndarray, qd: np.ndarray | None) -> tuple[int, str] | None:
     """The first joint (index, "position" or "velocity") whose q lies outside its limits or
     whose q̇ (if given) exceeds v_max, by more than START_TOL; None if none does."""
-    for j in range(robot.dof):
-        if not (robot.q_min[j] - START_TOL <= q[j] <= robot.q_max[j] + START_TOL):
-            return j, "position"
-        if qd is not None and abs(qd[j]) > robot.v_max[j] * (1 + START_TOL):
-            return j, "velocity"
-    return None
+    lim = robot.limits
+    q = np.asarray(q, float)
+    # as `not (lo <= q <= hi)` joint by joint: NaN is outside
+    pos = ~((lim.q_min - START_TOL <= q) & (q <= lim.q_max + START_TOL))
+    bad = pos if qd is None else pos | (np.abs(qd) > lim.v_max * (1 + START_TOL))
+    if not bad.any():
+        return None
+    j = int(np.argmax(bad))  # the first joint: its position before its velocity
+    return j, "position" if pos[j] else "velocity"
 
 
 def duration_of(duration) -> float:
@@ -217,10 +224,9 @@ def make_case(robot: Robot, spec: ProblemSpec, intervals_given: bool, target, du
     X0 = start_state(robot, s.order, q0, start)
     goals = (goal_spec(target, robot.dof),) + tuple(
         goal_spec(w.target, robot.dof) for w in via)
-    revolute = [j.kind == "revolute" for j in robot.joints]
     for what, g in [("target", target)] + [(f"via[{i}]", w.target) for i, w in enumerate(via)]:
         if isinstance(g, JointTarget):
-            check_angles(g.q, f"{what}: JointTarget.q", angular=revolute)
+            check_angles(g.q, f"{what}: JointTarget.q", angular=_revolute(robot))
             check_joint_goal(robot, g, what)
     check_counts(goals[0], robot.dof, "target")
     for i, g in enumerate(goals[1:]):
