@@ -156,11 +156,15 @@ def flange_jacobian_np(robot, Q: np.ndarray):
 def nearest_turn(robot, q, q_ref):
     """Each revolute joint moved by whole turns towards ``q_ref`` where the limits allow: the
     same pose, and the shortest way there."""
-    q = q.copy()
-    for j, joint in enumerate(robot.joints):
-        if joint.kind != "revolute":
-            continue
-        alt = q_ref[j] + (q[j] - q_ref[j] + np.pi) % (2 * np.pi) - np.pi
-        if robot.q_min[j] <= alt <= robot.q_max[j]:
-            q[j] = alt
+    q = np.array(q, float)  # a copy
+    q_ref = np.asarray(q_ref, float)
+    # every joint at once, each by the same float operations as one at a time
+    alt = q_ref + (q - q_ref + np.pi) % (2 * np.pi) - np.pi
+    lim = robot.limits
+    turn = _revolute_mask(robot) & (lim.q_min <= alt) & (alt <= lim.q_max)
+    q[turn] = alt[turn]
     return q
+
+
+def _revolute_mask(robot) -> np.ndarray:
+    return np.array([j.kind == "revolute" for j in robot.joints], bool)
