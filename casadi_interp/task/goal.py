@@ -21,6 +21,7 @@ numbers of one goal into a parameter vector of :meth:`GoalSpec.n_params` entries
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import casadi as ca
@@ -236,6 +237,16 @@ class GoalErrors:
         return max(self.position, self.rotation, self.twist)
 
 
+def _norm(v: np.ndarray) -> float:
+    """``float(np.linalg.norm(v))`` of a float array, as numpy computes it (√ of the flat
+    dot product), without its dispatch (~2 us a call, four a goal check)."""
+    x = np.asarray(v)
+    if x.dtype != np.float64:  # anything else: numpy's own
+        return float(np.linalg.norm(x))
+    x = x.ravel(order="K")
+    return math.sqrt(x.dot(x))
+
+
 def goal_errors(robot, target: Target | JointTarget, q: np.ndarray, qd: np.ndarray, *,
                 pose: np.ndarray | None = None,
                 flange_twist: np.ndarray | None = None) -> GoalErrors:  # fmt: skip
@@ -243,11 +254,11 @@ def goal_errors(robot, target: Target | JointTarget, q: np.ndarray, qd: np.ndarr
     NLP's rows); 0 within the tolerances. ``pose`` (4, 4) and ``flange_twist`` (6,) at (q, q̇), when
     given, stand for ``robot.fk`` and ``robot.twist`` (the dense check's own numpy FK)."""
     if isinstance(target, JointTarget):
-        ev = 0.0 if target.qd is None else float(np.linalg.norm(qd - target.qd))
-        return GoalErrors(float(np.linalg.norm(q - target.q)), 0.0, ev)
+        ev = 0.0 if target.qd is None else _norm(qd - target.qd)
+        return GoalErrors(_norm(q - target.q), 0.0, ev)
     T = robot.fk(q) if pose is None else pose
     tw = robot.twist(q, qd) if flange_twist is None else flange_twist
-    dp = float(np.linalg.norm(T[:3, 3] - target.position))
+    dp = _norm(T[:3, 3] - target.position)
     pos = max(0.0, dp - target.position_tolerance) if target.position_tolerance else dp
     rot = 0.0
     tol = target.orientation_tolerance
@@ -257,13 +268,13 @@ def goal_errors(robot, target: Target | JointTarget, q: np.ndarray, qd: np.ndarr
             c = np.clip((np.trace(R_goal.T @ T[:3, :3]) - 1) / 2, -1, 1)
             rot = max(0.0, float(np.arccos(c)) - tol)
         else:
-            rot = float(np.linalg.norm(T[:3, :3] - R_goal))
+            rot = _norm(T[:3, :3] - R_goal)
     elif target.kind == "axis":
         z = T[:3, :3] @ target.tool_axis
         if tol:
             rot = max(0.0, float(np.arccos(np.clip(z @ target.axis, -1, 1))) - tol)
         else:
-            rot = float(np.linalg.norm(z - target.axis))
+            rot = _norm(z - target.axis)
     errs = []
     if target.linear_velocity is not None:
         errs.append(tw[:3] - target.linear_velocity)
@@ -273,5 +284,5 @@ def goal_errors(robot, target: Target | JointTarget, q: np.ndarray, qd: np.ndarr
             e1, e2 = _basis(target.axis)
             dw = np.array([e1 @ dw, e2 @ dw])
         errs.append(dw)
-    twist = float(np.linalg.norm(np.concatenate(errs))) if errs else 0.0
+    twist = _norm(np.concatenate(errs)) if errs else 0.0
     return GoalErrors(pos, rot, twist)
