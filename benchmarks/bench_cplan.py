@@ -29,6 +29,14 @@ own dense check, and by verify.check of the C controls as codegen=True judges th
 controls' agreement (max |ΔU| / (1 + max |U|)) and the objectives' where both plan, median
 times. Writes bench_cplan_families.csv.
 
+    python benchmarks/bench_cplan.py --table4 [--reps 200]
+
+the quick mode: codegen=True on Table IV only (no standalone build, no random targets, no
+yardstick; the C planner from $CASADI_INTERP_CACHE when set, else compiled into a fresh cache):
+in memory and codegen=True interleaved, codegen=True back to back, ci_plan_p alone interleaved
+with codegen=True (the Python around it: the median of each pair's difference), and what
+codegen=True runs there, piece by piece.
+
     python benchmarks/bench_cplan.py --tasks-inproc [--reps 5]
 
 plans one task of each GROUPS structure with Planner(codegen=True) and in memory, interleaved
@@ -96,8 +104,12 @@ def main(argv=None) -> int:
     ap.add_argument("--n", type=int, default=200, help="seeds per family (--families)")
     ap.add_argument("--tasks-inproc", action="store_true",
                     help="codegen=True vs in memory on one task of each GROUPS structure")
+    ap.add_argument("--table4", action="store_true",
+                    help="quick: codegen=True on Table IV only, vs in memory, piece by piece")
     a = ap.parse_args(argv)
     robot, X0, T = ci.load_robot("irb120"), np.zeros((4, 6)), 2.0
+    if a.table4:
+        return table4(robot, a.reps)
     if a.families:
         return families(robot, [f.strip() for f in a.families.split(",")], a.n, Path(a.out))
     if a.tasks_inproc:
@@ -264,6 +276,52 @@ def inprocess(robot, standalone: CPlanner, reps: int, n_targets: int) -> list[st
         f" ({1e3 * t4c:.2f} ms); >= 5x in memory: {'met' if t4m / t4c >= 5 else 'NOT met'}"
         f" ({t4m / t4c:.1f}x).",
     ]
+
+
+def table4(robot, reps: int) -> int:
+    """codegen=True on Table IV alone (--table4): the figures of issue #21 in a few seconds."""
+    if not os.environ.get(cache.CACHE_ENV):
+        os.environ[cache.CACHE_ENV] = tempfile.mkdtemp(prefix="bench-cplan-cache-")
+    native.forget()
+    T, q0, X0, tgt = 2.0, np.zeros(6), np.zeros((4, 6)), ci.paper_target()
+    comp, mem = ci.Planner(robot, codegen=True), ci.Planner(robot)
+    rc, rm = comp.plan(tgt, T, q0=q0), mem.plan(tgt, T, q0=q0)
+    c_planner = native.compiled_planner(robot, ProblemSpec())
+    p4 = comp._build(ProblemSpec(), "sqp").problem.parameters(X0, tgt, T, (), None, None)
+    tm, tc, tp, tq = [], [], [], []
+    for _ in range(reps):  # interleaved: the machine's load hits all alike
+        tm.append(timed(lambda: mem.plan(tgt, T, q0=q0), 1)[1][0])
+        tc.append(timed(lambda: comp.plan(tgt, T, q0=q0), 1)[1][0])
+        tp.append(timed(lambda: c_planner.plan_p(p4), 1)[1][0])
+        tq.append(timed(lambda: comp.plan(tgt, T, q0=q0), 1)[1][0])
+    tm, tc, tp, tq = map(np.array, (tm, tc, tp, tq))
+    rf, tf = timed(lambda: ci.plan(robot, tgt, T, q0=q0, codegen=True), reps)
+    _, tb = timed(lambda: comp.plan(tgt, T, q0=q0), reps)
+    (_, U, info), t_d = timed(lambda: c_planner.plan_p(p4), reps)
+    _, t_p = timed(lambda: c_planner.plan_p(p4, dense_check=False), reps)
+    traj, t_traj = timed(lambda: Trajectory(T, X0, U, robot=robot), reps)
+    ratios = {k: info[f"max_ratio_{k}"]
+              for k in ("position", "velocity", "acceleration", "jerk", "torque")}
+    _, t_goal = timed(lambda: verify.goals_only(traj, robot, tgt, ratios,
+                                                info["dense_samples"]), reps)  # fmt: skip
+    med = np.median
+    same = np.array_equal(rc.controls, U) and np.array_equal(rf.controls, U)
+    print(f"Table IV, codegen=True ({reps} plans each; solver of the first attempt"
+          f" {rc.attempts[0].solver!r}, winner {rc.winner!r}):")
+    print(f"  interleaved: in memory {1e3 * med(tm):.2f} ms, codegen=True {1e3 * med(tc):.2f} ms"
+          f" -> {med(tm) / med(tc):.1f}x")
+    print(f"  codegen=True back to back {1e3 * med(tb):.2f} ms ({med(tm) / med(tb):.1f}x),"
+          f" ci.plan(..., codegen=True) back to back {1e3 * med(tf):.2f} ms")
+    print(f"  ci_plan_p alone (interleaved) {1e3 * med(tp):.3f} ms; the Python around it in a"
+          f" plan: {1e3 * med(tq - tp):.3f} ms (median of each pair's difference)")
+    print(f"  pieces back to back: ci_plan_p {1e3 * med(t_d):.3f} ms (without its dense check"
+          f" {1e3 * med(t_p):.3f}), Trajectory {1e3 * med(t_traj):.3f}, verify.goals_only"
+          f" {1e3 * med(t_goal):.3f}")
+    print(f"  controls: codegen=True = ci_plan_p bit for bit: {same}; vs in memory max |dU| ="
+          f" {float(np.abs(rc.controls - rm.controls).max()):.1e}")
+    print(f"  targets: <= 2 ms {'met' if med(tc) <= 2e-3 else 'NOT met'}, >= 5x"
+          f" {'met' if med(tm) / med(tc) >= 5 else 'NOT met'}")
+    return 0
 
 
 def tasks_inproc(robot, reps: int) -> int:
