@@ -22,11 +22,19 @@ class GoalLoss:
         self.layout, self.intervals = layout, intervals
         self.residual_fn, self.angle_rows = goal_residual_function(robot, goals, layout.n_goal)
         self._residual = Buffered(self.residual_fn)  # its buffers: one Problem per thread
+        #: (T, via times) -> time_maps at the goal times: a plan asks for the same few
+        self._maps: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
 
     def __call__(self, x: np.ndarray, p: np.ndarray) -> float:
         n, k, m = self.layout.order, self.intervals, self.layout.dof
         X0, gp, times, T = self.layout.unpack(p)
-        Cx, Cu = time_maps(n, k, T / k, [T, *times.tolist()])  # (np.r_: ~8 us a call)
+        at = (T, *times.tolist())
+        maps = self._maps.get(at)
+        if maps is None:
+            if len(self._maps) >= 64:  # bounded (another thread's clear: a recomputation)
+                self._maps.clear()
+            maps = self._maps[at] = time_maps(n, k, T / k, at)  # (np.r_: ~8 us a call)
+        Cx, Cu = maps
         U = np.asarray(x, float).reshape(k, m)
         D = np.einsum("rgc,cj->rgj", Cx, X0) + np.einsum("rgi,ij->rgj", Cu, U)
         r = self._residual(D[0], D[1], gp)[0].ravel()

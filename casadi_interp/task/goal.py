@@ -183,10 +183,13 @@ def _basis(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 _Z_BASIS = tuple(readonly(e) for e in _basis(np.array([0.0, 0.0, 1.0])))
 
 
+_EYE9 = readonly(np.eye(3).ravel())  # a goal's rotation where it gives none
+
+
 def goal_params(target: Target | JointTarget, dof: int) -> np.ndarray:
     """The numbers of ``target`` in the layout :meth:`GoalSpec.rows` reads."""
     gp = np.zeros(_BASE + 2 * dof)
-    gp[_R] = np.eye(3).ravel()
+    gp[_R] = _EYE9
     if isinstance(target, JointTarget):
         gp[_BASE:_BASE + dof] = target.q
         if target.qd is not None:
