@@ -23,6 +23,7 @@ The loop that tries them is :class:`~.attempt_loop.AttemptLoop`, mixed into :cla
 from __future__ import annotations
 
 import dataclasses
+import functools
 import inspect
 import time
 from collections.abc import Mapping, Sequence
@@ -135,32 +136,15 @@ class Planner(AttemptLoop):
     def attempts(self, spec: ProblemSpec | None = None) -> tuple[Attempt, ...]:
         """The attempts ``plan`` tries, in order (see the module docstring), for ``spec``
         (default: the planner's). Every engine takes every task: the NLP is one."""
-        s = spec or self.spec
         primary = SQP if self.solver == AUTO else self.solver
         own = (ENGINE_BUDGET.get(primary) if self.solver != AUTO and self.effort == "fast"
                else None)  # fmt: skip
-        if s.formulation == "paper":
-            return (Attempt("paper", s, Seed.PERTURBED, primary, own),)
-        if self.solver == AUTO and s.smoothness == "torque":
-            primary = "ipopt"  # not a quadratic objective: the dense SQP does not take it
-        # distances and paths move faster between points than joint limits do: they get 16
-        task = s.task
-        dense_min = 16 if task is not None and (task.collision or task.paths) else 8
-        dense = dataclasses.replace(s, constraint_points=max(3 * s.constraint_points, dense_min))
-        fallback = self.solver == AUTO and primary != "ipopt"
-        out = [Attempt("reach/paper-seeded", s, Seed.PAPER, primary, own),
-               Attempt("reach/dense", dense, Seed.PREVIOUS, primary, own),
-               Attempt("reach/ik-seeded", dense, Seed.IK, primary, own)]  # fmt: skip
-        if fallback:  # Ipopt last: where the SQP failed from stage 1, the IK-seeded SQP
-            # usually plans in an iteration or two, and Ipopt's failed fallback cost ~1 s first
-            # (bench_targets.py: the slowest witnessed UR5 target 1084 -> 175 ms)
-            # each with a budget: where the SQP failed from every seed, Ipopt that ends
-            # "infeasible" spent up to 20 s a guess (a UR5 tight moving start at 0.7 T: 18 s
-            # over three IK branches), where the fallbacks that plan took ~1 s
-            b = FALLBACK_BUDGET if self.effort == "fast" else None
-            out += [Attempt("reach/paper-seeded/ipopt", s, Seed.PAPER, "ipopt", b, True),
-                    Attempt("reach/ik-seeded/ipopt", dense, Seed.IK, "ipopt", b, True)]  # fmt: skip
-        return tuple(out)
+        fallback = FALLBACK_BUDGET if self.effort == "fast" else None
+        s = spec or self.spec
+        # a task's spec compares by structure alone (another call's obstacles, paths compare
+        # equal): made afresh; the paper's goal (task None) made once
+        make = _classic_attempts if s.task is None else _attempts
+        return make(self.solver, s, own, fallback)
 
     def plan(self, target: Target | JointTarget, duration: float | str = 2.0, *, q0=None,
              start=None, via: Sequence[Waypoint] = (), end: str = "free",
@@ -242,6 +226,41 @@ class Planner(AttemptLoop):
     def shortest_duration(self, case: Case, **kw) -> tuple[float, Candidate] | None:
         """See :func:`casadi_interp.planning.duration.shortest_duration`."""
         return _duration_search.shortest_duration(self, case, **kw)
+
+
+def _attempts(solver: str, s: ProblemSpec, own: float | None,
+              fallback_budget: float | None) -> tuple[Attempt, ...]:  # fmt: skip
+    """:meth:`Planner.attempts` of a planner with ``solver`` for ``s``, the engine's budget
+    ``own`` and auto's fallbacks' ``fallback_budget`` (effort "fast"; None: "best")."""
+    primary = SQP if solver == AUTO else solver
+    if s.formulation == "paper":
+        return (Attempt("paper", s, Seed.PERTURBED, primary, own),)
+    if solver == AUTO and s.smoothness == "torque":
+        primary = "ipopt"  # not a quadratic objective: the dense SQP does not take it
+    # distances and paths move faster between points than joint limits do: they get 16
+    task = s.task
+    dense_min = 16 if task is not None and (task.collision or task.paths) else 8
+    dense = dataclasses.replace(s, constraint_points=max(3 * s.constraint_points, dense_min))
+    fallback = solver == AUTO and primary != "ipopt"
+    out = [Attempt("reach/paper-seeded", s, Seed.PAPER, primary, own),
+           Attempt("reach/dense", dense, Seed.PREVIOUS, primary, own),
+           Attempt("reach/ik-seeded", dense, Seed.IK, primary, own)]  # fmt: skip
+    if fallback:  # Ipopt last: where the SQP failed from stage 1, the IK-seeded SQP
+        # usually plans in an iteration or two, and Ipopt's failed fallback cost ~1 s first
+        # (bench_targets.py: the slowest witnessed UR5 target 1084 -> 175 ms)
+        # each with a budget: where the SQP failed from every seed, Ipopt that ends
+        # "infeasible" spent up to 20 s a guess (a UR5 tight moving start at 0.7 T: 18 s
+        # over three IK branches), where the fallbacks that plan took ~1 s
+        b = fallback_budget
+        out += [Attempt("reach/paper-seeded/ipopt", s, Seed.PAPER, "ipopt", b, True),
+                Attempt("reach/ik-seeded/ipopt", dense, Seed.IK, "ipopt", b, True)]  # fmt: skip
+    return tuple(out)
+
+
+#: :func:`_attempts` of the paper's goal (task None), made once per structure and budgets
+#: (frozen; :func:`plan` makes a Planner a call)
+_classic_attempts = functools.lru_cache(maxsize=64)(_attempts)
+
 
 def plan(robot: Robot, target: Target | JointTarget, duration: float | str = 2.0, *,
          q0=None, start=None, order: int = ProblemSpec.order, intervals: int | None = None,
