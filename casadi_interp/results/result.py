@@ -58,7 +58,9 @@ class LazyMapping(Mapping):
 
 
 def _frozen(m: Mapping | None) -> Mapping:
-    return m if isinstance(m, LazyMapping) else MappingProxyType(dict(m or {}))
+    if type(m) is not dict and isinstance(m, LazyMapping):  # (a dict skips the ABC check)
+        return m
+    return MappingProxyType(dict(m or {}))
 
 
 @dataclass(frozen=True)
