@@ -14,8 +14,9 @@ loaded by ctypes, judged by verify.check) against the in-memory planner, interle
 (median of --inproc-reps plans each) and --inproc-targets witnessed random targets
 (benchmarks/random_targets.py, seed 0; one plan each), medians and ratios, the first build (a
 fresh cache: Planner(codegen=True) and its first plan, of which the C planner's compile), what a
-compiled Table IV plan spends where (ci_plan, making the Trajectory, verify.check, the rest), and
-a yardstick of issue #21: one plain warm Ipopt solve of Table IV's reach NLP (CasADi defaults).
+compiled Table IV plan spends where (ci_plan_p with its dense check, the Trajectory,
+verify.goals_only, the rest), and a yardstick of issue #21: one plain warm Ipopt solve of Table
+IV's reach NLP (CasADi defaults).
 Targets: Table IV with codegen=True ≤ 2.5 ms and ≥ 5x faster than in memory, the same controls
 as the standalone C planner.
 
@@ -27,6 +28,14 @@ against the Python SQP under the same rule (reference_case, one call): the same 
 own dense check, and by verify.check of the C controls as codegen=True judges them), the
 controls' agreement (max |ΔU| / (1 + max |U|)) and the objectives' where both plan, median
 times. Writes bench_cplan_families.csv.
+
+    python benchmarks/bench_cplan.py --table4 [--reps 200]
+
+the quick mode: codegen=True on Table IV only (no standalone build, no random targets, no
+yardstick; the C planner from $CASADI_INTERP_CACHE when set, else compiled into a fresh cache):
+in memory and codegen=True interleaved, codegen=True back to back, ci_plan_p alone interleaved
+with codegen=True (the Python around it: the median of each pair's difference), and what
+codegen=True runs there, piece by piece.
 
     python benchmarks/bench_cplan.py --tasks-inproc [--reps 5]
 
@@ -95,8 +104,12 @@ def main(argv=None) -> int:
     ap.add_argument("--n", type=int, default=200, help="seeds per family (--families)")
     ap.add_argument("--tasks-inproc", action="store_true",
                     help="codegen=True vs in memory on one task of each GROUPS structure")
+    ap.add_argument("--table4", action="store_true",
+                    help="quick: codegen=True on Table IV only, vs in memory, piece by piece")
     a = ap.parse_args(argv)
     robot, X0, T = ci.load_robot("irb120"), np.zeros((4, 6)), 2.0
+    if a.table4:
+        return table4(robot, a.reps)
     if a.families:
         return families(robot, [f.strip() for f in a.families.split(",")], a.n, Path(a.out))
     if a.tasks_inproc:
@@ -200,11 +213,18 @@ def inprocess(robot, standalone: CPlanner, reps: int, n_targets: int) -> list[st
     # where a compiled Table IV plan spends its time
     X0 = np.zeros((4, 6))
     (_, U, _), t_c = timed(lambda: c_planner.plan(tgt, X0, T), reps)
-    # what codegen=True runs: ci_plan_p without the C's dense check (verify.check decides)
+    # what codegen=True runs on Table IV (no workspace, no path constraints): ci_plan_p with
+    # the C's dense check, then the goals by verify.goals_only (verify.check decides only a
+    # task with them, after ci_plan_p without the dense check)
     p4 = comp._build(ProblemSpec(), "sqp").problem.parameters(X0, tgt, T, (), None, None)
+    (_, U_d, info_d), t_d = timed(lambda: c_planner.plan_p(p4), reps)
     (_, U_p, _), t_p = timed(lambda: c_planner.plan_p(p4, dense_check=False), reps)
-    assert np.array_equal(U_p, U), "ci_plan_p without the dense check planned otherwise"
+    assert np.array_equal(U_p, U) and np.array_equal(U_d, U), "ci_plan_p planned otherwise"
     traj, t_traj = timed(lambda: Trajectory(T, X0, U, robot=robot), reps)
+    ratios = {k: info_d[f"max_ratio_{k}"]
+              for k in ("position", "velocity", "acceleration", "jerk", "torque")}
+    _, t_goal = timed(lambda: verify.goals_only(traj, robot, tgt, ratios,
+                                                info_d["dense_samples"]), reps)  # fmt: skip
     _, t_chk = timed(lambda: verify.check(traj, robot, tgt), reps)
     rows, same, by_c = [], 0, 0
     for target, _, _ in witnessed_targets(robot, n_targets, 0):
@@ -238,12 +258,16 @@ def inprocess(robot, standalone: CPlanner, reps: int, n_targets: int) -> list[st
         f"Table IV controls: codegen=True vs the standalone C planner (-O2 build of the same"
         f" sources) max |dU| = {same_alone:.1e}; vs in memory {diff_mem:.1e}. Random targets:"
         f" same status {same}/{n_targets}, planned by the C attempt {by_c}/{n_targets}.",
-        f"A compiled Table IV plan (median of {reps}): ci_plan_p without the C's dense check"
-        f" (what codegen=True runs) {1e3 * med(t_p):.2f} ms (ci_plan with it"
-        f" {1e3 * med(t_c):.2f} ms), Trajectory {1e3 * med(t_traj):.2f} ms, verify.check"
-        f" {1e3 * med(t_chk):.2f} ms, the rest of Planner.plan"
-        f" {1e3 * (t4c - med(t_p) - med(t_traj) - med(t_chk)):.2f} ms"
-        " (case, parameters, result, loss and objective).",
+        f"A compiled Table IV plan (median of {reps} each, back to back): ci_plan_p with the"
+        f" C's dense check (what codegen=True runs here) {1e3 * med(t_d):.2f} ms (without it"
+        f" {1e3 * med(t_p):.2f} ms; ci_plan {1e3 * med(t_c):.2f} ms), Trajectory"
+        f" {1e3 * med(t_traj):.2f} ms, verify.goals_only {1e3 * med(t_goal):.2f} ms"
+        f" (verify.check, which a task with a workspace or path constraints runs instead:"
+        f" {1e3 * med(t_chk):.2f} ms); the rest of an interleaved Planner.plan"
+        f" {1e3 * (t4c - med(t_d) - med(t_traj) - med(t_goal)):.2f} ms, back to back"
+        f" {1e3 * (med(tb) - med(t_d) - med(t_traj) - med(t_goal)):.2f} ms"
+        " (case, parameters, result, loss and objective, and the caches refilled after"
+        " the other plan).",
         f"Yardstick (benchmarks/yardstick.py: plain warm Ipopt on the frozen Table IV reach"
         f" NLP): {1e3 * yard:.0f} ms;"
         f" codegen=True Table IV = {t4c / yard:.4f} of it (target 2 ms / 200 ms = 0.01),"
@@ -252,6 +276,52 @@ def inprocess(robot, standalone: CPlanner, reps: int, n_targets: int) -> list[st
         f" ({1e3 * t4c:.2f} ms); >= 5x in memory: {'met' if t4m / t4c >= 5 else 'NOT met'}"
         f" ({t4m / t4c:.1f}x).",
     ]
+
+
+def table4(robot, reps: int) -> int:
+    """codegen=True on Table IV alone (--table4): the figures of issue #21 in a few seconds."""
+    if not os.environ.get(cache.CACHE_ENV):
+        os.environ[cache.CACHE_ENV] = tempfile.mkdtemp(prefix="bench-cplan-cache-")
+    native.forget()
+    T, q0, X0, tgt = 2.0, np.zeros(6), np.zeros((4, 6)), ci.paper_target()
+    comp, mem = ci.Planner(robot, codegen=True), ci.Planner(robot)
+    rc, rm = comp.plan(tgt, T, q0=q0), mem.plan(tgt, T, q0=q0)
+    c_planner = native.compiled_planner(robot, ProblemSpec())
+    p4 = comp._build(ProblemSpec(), "sqp").problem.parameters(X0, tgt, T, (), None, None)
+    tm, tc, tp, tq = [], [], [], []
+    for _ in range(reps):  # interleaved: the machine's load hits all alike
+        tm.append(timed(lambda: mem.plan(tgt, T, q0=q0), 1)[1][0])
+        tc.append(timed(lambda: comp.plan(tgt, T, q0=q0), 1)[1][0])
+        tp.append(timed(lambda: c_planner.plan_p(p4), 1)[1][0])
+        tq.append(timed(lambda: comp.plan(tgt, T, q0=q0), 1)[1][0])
+    tm, tc, tp, tq = map(np.array, (tm, tc, tp, tq))
+    rf, tf = timed(lambda: ci.plan(robot, tgt, T, q0=q0, codegen=True), reps)
+    _, tb = timed(lambda: comp.plan(tgt, T, q0=q0), reps)
+    (_, U, info), t_d = timed(lambda: c_planner.plan_p(p4), reps)
+    _, t_p = timed(lambda: c_planner.plan_p(p4, dense_check=False), reps)
+    traj, t_traj = timed(lambda: Trajectory(T, X0, U, robot=robot), reps)
+    ratios = {k: info[f"max_ratio_{k}"]
+              for k in ("position", "velocity", "acceleration", "jerk", "torque")}
+    _, t_goal = timed(lambda: verify.goals_only(traj, robot, tgt, ratios,
+                                                info["dense_samples"]), reps)  # fmt: skip
+    med = np.median
+    same = np.array_equal(rc.controls, U) and np.array_equal(rf.controls, U)
+    print(f"Table IV, codegen=True ({reps} plans each; solver of the first attempt"
+          f" {rc.attempts[0].solver!r}, winner {rc.winner!r}):")
+    print(f"  interleaved: in memory {1e3 * med(tm):.2f} ms, codegen=True {1e3 * med(tc):.2f} ms"
+          f" -> {med(tm) / med(tc):.1f}x")
+    print(f"  codegen=True back to back {1e3 * med(tb):.2f} ms ({med(tm) / med(tb):.1f}x),"
+          f" ci.plan(..., codegen=True) back to back {1e3 * med(tf):.2f} ms")
+    print(f"  ci_plan_p alone (interleaved) {1e3 * med(tp):.3f} ms; the Python around it in a"
+          f" plan: {1e3 * med(tq - tp):.3f} ms (median of each pair's difference)")
+    print(f"  pieces back to back: ci_plan_p {1e3 * med(t_d):.3f} ms (without its dense check"
+          f" {1e3 * med(t_p):.3f}), Trajectory {1e3 * med(t_traj):.3f}, verify.goals_only"
+          f" {1e3 * med(t_goal):.3f}")
+    print(f"  controls: codegen=True = ci_plan_p bit for bit: {same}; vs in memory max |dU| ="
+          f" {float(np.abs(rc.controls - rm.controls).max()):.1e}")
+    print(f"  targets: <= 2 ms {'met' if med(tc) <= 2e-3 else 'NOT met'}, >= 5x"
+          f" {'met' if med(tm) / med(tc) >= 5 else 'NOT met'}")
+    return 0
 
 
 def tasks_inproc(robot, reps: int) -> int:

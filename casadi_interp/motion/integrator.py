@@ -76,12 +76,12 @@ def as_finite_matrix(value: Any, name: str) -> np.ndarray:
         raw = np.asarray(value)
     except Exception as exc:  # pragma: no cover - exotic array-likes
         raise InputError(f"{name} must be a 2-D array of finite numbers, got {value!r}") from exc
-    if raw.dtype == object or np.iscomplexobj(raw) or raw.dtype.kind not in "biuf":
+    if raw.dtype.kind not in "biuf":  # object, complex, strings, …
         raise InputError(f"{name} must be a 2-D array of real numbers, got dtype {raw.dtype}")
     if raw.ndim != 2:
         raise InputError(f"{name} must be a 2-D array, got shape {raw.shape}")
     out = np.array(raw, dtype=float, copy=True)
-    if not np.all(np.isfinite(out)):
+    if not np.isfinite(out).all():
         bad = tuple(int(i) for i in np.argwhere(~np.isfinite(out))[0])
         raise InputError(f"{name} must contain only finite values, got {out[bad]!r} at {bad}")
     return out
@@ -116,9 +116,8 @@ def taylor_matrices(order: int, s: Any) -> tuple[Any, Any]:
     """
     n = check_positive_int(order, "order")
     s = _as_scalar(s, "s")
-    inv_fact = [1.0 / math.factorial(p) for p in range(n + 1)]
-
     if isinstance(s, (ca.SX, ca.MX)):
+        inv_fact = [1.0 / math.factorial(p) for p in range(n + 1)]
         cls = type(s)
         powers: list[Any] = [cls(1.0), s]
         for _ in range(2, n + 1):
@@ -171,6 +170,13 @@ def transition_matrices(order: int, dt: Any) -> tuple[Any, Any]:
         dt = check_dt(dt)
     e_mat, f_vec = taylor_matrices(n, dt)
     return e_mat[:n, :], f_vec[:n]
+
+
+def checked_transition(order: int, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`transition_matrices` (numpy) of an ``order`` ≥ 1 and a float ``dt`` > 0 the
+    caller has checked: the same read-only cached arrays, without checking them again."""
+    e_mat, f_vec = _taylor_numeric(order, dt)
+    return e_mat[:order], f_vec[:order]
 
 
 # ---- the maps of eq. (9) at arbitrary times and at constraint points (the dense SQP's) ----

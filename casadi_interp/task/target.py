@@ -257,9 +257,22 @@ class Waypoint:
         return cls(d["time"], target_from_dict(d["target"]))
 
 
+_REACH: dict[str, tuple[np.ndarray, float]] = {}  # reach_radius per robot fingerprint
+
+
 def reach_radius(robot) -> tuple[np.ndarray, float]:
     """A sphere (centre, radius) that contains every flange position the chain can reach:
-    centred on the first joint's axis point, radius the sum of every later link offset."""
+    centred on the first joint's axis point, radius the sum of every later link offset
+    (cached per robot fingerprint, the centre read-only)."""
+    hit = _REACH.get(robot.fingerprint)
+    if hit is None:
+        if len(_REACH) >= 64:  # bounded: another thread's clear costs a recomputation only
+            _REACH.clear()
+        hit = _REACH[robot.fingerprint] = _reach_radius(robot)
+    return hit
+
+
+def _reach_radius(robot) -> tuple[np.ndarray, float]:
     T = robot.base @ robot.joints[0].origin
     centre = T[:3, 3]
     r = sum(np.linalg.norm(j.origin[:3, 3]) for j in robot.joints[1:])
@@ -267,7 +280,7 @@ def reach_radius(robot) -> tuple[np.ndarray, float]:
     for i, j in enumerate(robot.joints):
         if j.kind == "prismatic":
             r += max(abs(robot.q_min[i]), abs(robot.q_max[i]))
-    return centre, float(r)
+    return readonly(centre), float(r)
 
 
 def unreachable_reason(robot, target: Target | JointTarget) -> str:
