@@ -6,7 +6,11 @@ import numpy as np
 
 from casadi_interp import collision as col
 from casadi_interp.collision import Box, Capsule, Plane, Sphere
-from casadi_interp.collision.kernels import obstacle_distances, segment_distances
+from casadi_interp.collision.kernels import (
+    obstacle_distances,
+    segment_distances,
+    segment_distances_robust,
+)
 
 
 def test_fast_segment_distance_equals_robust_one():
@@ -25,6 +29,23 @@ def test_fast_segment_distance_equals_robust_one():
         b2[sl] = a2[sl] + (d[sl] + jitter) * rng.uniform(-2, 2, (400, 1))
     fast = segment_distances(*(x.T[:, None] for x in (a1, b1, a2, b2)))[0]
     np.testing.assert_allclose(fast, col.segment_segment_distance(a1, b1, a2, b2), atol=1e-12)
+
+
+def test_robust_segment_distance_coordinates_first_equals_the_reference():
+    """The five-candidate fallback on (3, M) columns equals segment_segment_distance on
+    (M, 3) rows to 1e-15: random, crossing, zero-length, parallel and near-parallel pairs."""
+    rng = np.random.default_rng(11)
+    n = 3000
+    a1, b1, a2, b2 = (rng.normal(size=(n, 3)) for _ in range(4))
+    b1[:300], b2[300:600] = a1[:300], a2[300:600]
+    b1[600:700], b2[600:700] = a1[600:700], a2[600:700]
+    d = b1 - a1
+    for k, eps in enumerate((0.0, 1e-9, 1e-6, 1e-3)):
+        sl = slice(1000 + 400 * k, 1400 + 400 * k)
+        b2[sl] = a2[sl] + (d[sl] + eps * rng.normal(size=(400, 3))) * rng.uniform(-2, 2, (400, 1))
+    got = segment_distances_robust(*(x.T for x in (a1, b1, a2, b2)))
+    np.testing.assert_allclose(got, col.segment_segment_distance(a1, b1, a2, b2), atol=1e-15,
+                               rtol=0)  # fmt: skip
 
 
 

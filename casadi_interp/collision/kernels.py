@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .distance import box_sdf, capsule_distance, segment_box_sdf, segment_segment_distance
+from .distance import box_sdf, capsule_distance, segment_box_sdf
 from .shapes import Box, Capsule, Plane
 
 
@@ -25,11 +25,44 @@ def _last(x: np.ndarray) -> np.ndarray:
     return x.transpose(1, 2, 0)
 
 
+def _point_segment(p, a, d, dd) -> np.ndarray:
+    """|p − closest point of the segment a → a + d| of (3, M) points, dd = d·d (a point where
+    dd = 0): :func:`~.distance.point_segment_distance` coordinates first."""
+    t = np.zeros_like(dd)
+    np.divide(_dot(p - a, d), dd, out=t, where=dd > 0)
+    np.clip(t, 0.0, 1.0, out=t)
+    return _norm(p - (a + t * d))
+
+
+def segment_distances_robust(a1, b1, a2, b2) -> np.ndarray:
+    """(M,) segment–segment distances of (3, M) end points by the five candidates of
+    :func:`~.distance.segment_segment_distance` (the interior stationary point where it lies
+    inside, and four exact point–segment distances), coordinates first: robust for parallel
+    and zero-length segments, without its per-call overhead on a few pairs."""
+    d1, d2, r = b1 - a1, b2 - a2, a1 - a2
+    A, E, B = _dot(d1, d1), _dot(d2, d2), _dot(d1, d2)
+    C, F = _dot(d1, r), _dot(d2, r)
+    den = A * E - B * B
+    ok = den > 1e-14 * np.maximum(A * E, 1e-300)
+    s, t = np.zeros_like(den), np.zeros_like(den)
+    np.divide(B * F - C * E, den, out=s, where=ok)
+    np.divide(A * F - B * C, den, out=t, where=ok)
+    inside = ok & (s > 0) & (s < 1) & (t > 0) & (t < 1)
+    out = np.full_like(den, np.inf)
+    if np.any(inside):
+        s, t = np.where(inside, s, 0.0), np.where(inside, t, 0.0)
+        np.copyto(out, _norm(r + s * d1 - t * d2), where=inside)
+    for x in (_point_segment(a1, a2, d2, E), _point_segment(b1, a2, d2, E),
+              _point_segment(a2, a1, d1, A), _point_segment(b2, a1, d1, A)):  # fmt: skip
+        np.minimum(out, x, out=out)
+    return out
+
+
 def segment_distances(a1, b1, a2, b2) -> np.ndarray:
     """(P, N) segment–segment distances of (3, P, N) end points by the closed-form clamping
     of Ericson (Real-Time Collision Detection, 5.1.9): the optimal s, then t for it, then s
     again where t was clamped; near-parallel pairs (sin² of the angle ≤ 1e-8) go to the
-    five-candidate :func:`segment_segment_distance`. About 3x cheaper than that function;
+    five-candidate :func:`segment_distances_robust`. About 3x cheaper than that function;
     the tests check that both agree to 1e-12, near-parallel and degenerate segments included."""
     d1, d2, r = b1 - a1, b2 - a2, a1 - a2
     A, E, B = _dot(d1, d1), _dot(d2, d2), _dot(d1, d2)
@@ -48,8 +81,7 @@ def segment_distances(a1, b1, a2, b2) -> np.ndarray:
     out = _norm(r + s * d1 - tc * d2)
     near = (den <= 1e-8 * A * E) & (A > 0) & (E > 0)  # s = 0 is off by up to sin(angle)·length
     if np.any(near):
-        a1, b1, a2, b2 = (_last(x)[near] for x in (a1, b1, a2, b2))
-        out[near] = segment_segment_distance(a1, b1, a2, b2)
+        out[near] = segment_distances_robust(*(x[:, near] for x in (a1, b1, a2, b2)))
     return out
 
 
