@@ -9,11 +9,12 @@ from typing import NamedTuple
 import numpy as np
 
 from ..errors import InputError
-from ..robot.frames import link_frames_np
+from ..robot.frames import link_transforms_cols
 from ..robot.model import Robot
 from .kernels import obstacle_distances, segment_distances
 from .model import CollisionModel
-from .smooth import obstacle_groups
+from .shapes import Plane
+from .smooth import default_floor, obstacle_groups
 
 
 class _Layout(NamedTuple):
@@ -22,12 +23,15 @@ class _Layout(NamedTuple):
 
     owner: np.ndarray  # (K,) link of each capsule
     radius: np.ndarray  # (K,)
-    local: tuple[np.ndarray, ...]  # per link (3, 2 · capsules): a, b of each capsule
+    ends: np.ndarray  # (2K, 4 · dof): [a; 1] then [b; 1] of each capsule in its link's columns
     pairs: tuple[tuple[int, int], ...]  # checked link pairs
     k1: np.ndarray  # capsule pairs, sorted by pair
     k2: np.ndarray
     pair_ids: np.ndarray  # pairs that have capsules on both links
     pair_first: np.ndarray  # first capsule pair of each
+    floor: Plane  # the model's default floor (smooth.default_floor)
+    #: per exempt tuple, made on first use: (capsules checked, their links, each link's first)
+    kept: dict[tuple[str, ...], tuple[np.ndarray, np.ndarray, np.ndarray]]
 
 
 _LAYOUTS: OrderedDict[int, tuple[CollisionModel, _Layout]] = OrderedDict()
@@ -42,8 +46,12 @@ def _layout(model: CollisionModel) -> _Layout:
         return hit[1]
     owner = np.array([i for i, caps in enumerate(model.capsules) for _ in caps], dtype=int)
     r = np.array([c.radius for cs in model.capsules for c in cs], dtype=float)
-    local = tuple(np.array([x for c in cs for x in (c.a, c.b)], dtype=float).reshape(-1, 3).T
-                  for cs in model.capsules)  # fmt: skip
+    caps = [(i, c) for i, cs in enumerate(model.capsules) for c in cs]
+    ends = np.zeros((2 * len(caps), 4 * len(model.capsules)))
+    for k, (i, c) in enumerate(caps):  # world end = [R_i | p_i] [x; 1]
+        ends[k, 4 * i : 4 * i + 4] = (*c.a, 1.0)
+        ends[len(caps) + k, 4 * i : 4 * i + 4] = (*c.b, 1.0)
+    ends.setflags(write=False)
     pairs = tuple(model.checked_pairs())
     k1, k2, pid = [], [], []
     for n, (i, j) in enumerate(pairs):
@@ -53,8 +61,8 @@ def _layout(model: CollisionModel) -> _Layout:
                 k2.append(int(b))
                 pid.append(n)
     ids, first = np.unique(np.array(pid, dtype=int), return_index=True)
-    out = _Layout(owner, r, local, pairs, np.array(k1, dtype=int), np.array(k2, dtype=int),
-                  ids, first)  # fmt: skip
+    out = _Layout(owner, r, ends, pairs, np.array(k1, dtype=int), np.array(k2, dtype=int),
+                  ids, first, default_floor(model), {})  # fmt: skip
     _LAYOUTS[id(model)] = (model, out)
     while len(_LAYOUTS) > 32:
         _LAYOUTS.popitem(last=False)
@@ -68,28 +76,25 @@ def pair_rows(robot: Robot, model: CollisionModel, Q: np.ndarray, obstacles, flo
     rows are +inf where screened out: only a row's minimum and its sample are meaningful)."""
     if len(model.links) != robot.dof:
         raise InputError(f"model: {len(model.links)} links for a robot with {robot.dof}")
-    groups = obstacle_groups(model, obstacles, floor)
     lay = _layout(model)
+    groups = obstacle_groups(model, obstacles, lay.floor if floor is True else floor)
     owner, r = lay.owner, lay.radius
-    R, p = link_frames_np(robot, Q)
-    N = Q.shape[0]
-    ends = []  # per link (3, 2 · capsules, N): both ends of its capsules, one BLAS call
-    for i, local in enumerate(lay.local):
-        w = (R[:, i].reshape(N * 3, 3) @ local).reshape(N, 3, -1)
-        ends.append((w + p[:, i, :, None]).transpose(1, 2, 0))
-    W = np.concatenate(ends, axis=1)
-    Aw, Bw = W[:, 0::2], W[:, 1::2]  # (3, K, N)
+    T = link_transforms_cols(robot, Q)  # (3, dof, 4, N)
+    K = r.size
+    W = np.matmul(lay.ends, T.reshape(3, 4 * robot.dof, -1))  # every capsule end, one product
+    Aw, Bw = W[:, :K], W[:, K:]  # (3, K, N)
     out = []
 
-    def least(d, ids):  # rows of d sorted by ids: (unique ids, least row per id)
-        uniq, first = np.unique(ids, return_index=True)
-        return uniq, np.minimum.reduceat(d, first, axis=0)
-
     for key, ob in groups:
-        exempt = [model.links.index(x) for x in ob.exempt]
-        ks = np.flatnonzero(~np.isin(owner, exempt)) if exempt else np.arange(len(r))
+        kept = lay.kept.get(ob.exempt)
+        if kept is None:  # capsules sorted by link: each link's least row by one reduceat
+            exempt = [model.links.index(x) for x in ob.exempt]
+            ks = np.flatnonzero(~np.isin(owner, exempt))
+            kept = lay.kept[ob.exempt] = (ks, *np.unique(owner[ks], return_index=True))
+        ks, uniq, first = kept
         if ks.size:
-            uniq, d = least(obstacle_distances(Aw[:, ks], Bw[:, ks], r[ks], ob), owner[ks])
+            d = np.minimum.reduceat(obstacle_distances(Aw[:, ks], Bw[:, ks], r[ks], ob), first,
+                                    axis=0)  # fmt: skip
             out += [(key, model.links[u], key, d[row]) for row, u in enumerate(uniq)]
     if self_collision and lay.k1.size:
         k1, k2 = lay.k1, lay.k2
