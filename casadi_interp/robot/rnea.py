@@ -10,11 +10,12 @@ recursion is Featherstone's spatial-vector RNEA (Rigid Body Dynamics Algorithms,
 
 in each link's frame turned so that its joint axis is z. There X_i is a constant 6×6 matrix
 followed by a rotation about z (revolute) or a shift along z (prismatic), which is linear in
-(cos q, sin q) or in q: so each joint costs one BLAS product of constant stacked matrices over
-all samples, then a few length-N array operations that scale the product's rows by cos q_i,
-sin q_i or q_i. The bias force v ×_f I v is a constant matrix times the 18 products ω_a ω_b and
-ω_a u_b (the terms u_a u_b cancel), so it joins the inertia in one more product. A single state
-is the batch of one.
+(cos q, sin q) or in q: so each joint costs one BLAS product of the constant X_i with v and a
+over all samples, then a few length-N array operations that turn (shift) the product's rows by
+cos q_i, sin q_i (q_i). The bias force v ×_f I v is a constant matrix times the 12 products
+ω_a ω_b (a ≤ b) and ω_a u_b (a, b about different axes: the terms u_a u_b and ω_a u_a cancel),
+so it joins the inertia and the child's X_childᵀ f_child in one more product per joint. A
+single state is the batch of one.
 """
 
 from __future__ import annotations
@@ -30,11 +31,16 @@ __all__ = ["inverse_dynamics", "inverse_dynamics_cols"]
 # shift along z rows 3:5 only.
 _ORDER = np.array([2, 0, 1, 3, 4, 5])  # row r holds component _ORDER[r] of (ω; v)
 _P = np.eye(6)[_ORDER]
-_J = np.array([[0, 1, 0, 0], [-1, 0, 0, 0], [0, 0, 0, 1], [0, 0, -1, 0]], float)  # (y, −x)
-_W, _U = np.arange(3), np.arange(3, 6)  # rows of ω and of the linear part
+_WW = ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))  # the bias products: ω_a ω_b (a ≤ b)
+_WU = ((0, 0), (0, 1), (1, 1), (1, 2), (2, 0), (2, 2))  # and ω_a u_b about different axes
 
 _CACHE: OrderedDict[str, tuple] = OrderedDict()
 _CACHE_SIZE = 16
+#: per (robot fingerprint, N): spare work buffers of :func:`inverse_dynamics_cols` (a call
+#: takes one set and puts it back, so concurrent calls never share one); reusing them spares
+#: the allocator's fresh pages (some MB per dense check, otherwise about a third of its time)
+_BUFFERS: OrderedDict[tuple[str, int], list] = OrderedDict()
+_BUFFER_KEYS = 4
 
 
 def _skew(x: np.ndarray) -> np.ndarray:
@@ -59,14 +65,15 @@ def _cross_force(v: np.ndarray) -> np.ndarray:
 
 
 def _constants(robot) -> tuple:
-    """(per joint (revolute?, forward F, force G, backward B), (joint 0's F times the base
-    acceleration, whether q_0 turns it, the column of ω_z² in G)), in the row order above and
-    the axis-aligned link frames; cached per robot fingerprint.
+    """(per joint (revolute?, X, H, its number k of bias products), (joint 0's X times the
+    base acceleration, whether q_0 turns it)), in the row order above and the axis-aligned
+    link frames; cached per robot fingerprint.
 
-    F (10 or 8, 6): [J X_xy; X] (revolute: the xy rows scaled by cos, sin) or [K X; X]
-    (prismatic, scaled by q); G (6, 24): [I | bias coefficients of ω_a ω_b | of ω_a u_b];
-    B (6, 10 or 8): X_iᵀ with the rotation about (shift along) z, on the rows
-    [c f_xy; s f_xy; f_z] or [f; q f_vy; q f_vx]."""
+    X (6, 6): the constant part of the joint's transform (then turned about, or shifted along,
+    z by q); H = [G | X_childᵀ]: G (6, 6 + k) = [I | bias coefficients of ω_a ω_b (a ≤ b) | of
+    ω_a u_b about different axes] (k = 12; joint 0: k = 1, ω_z² alone) and the child's X (none
+    for the last joint), on the rows [a; products; the child's force turned back about
+    (shifted along) z]."""
     key = robot.fingerprint
     hit = _CACHE.get(key)
     if hit is not None:
@@ -90,26 +97,30 @@ def _constants(robot) -> tuple:
         bias = np.empty((6, 6, 6))  # (v ×_f I v)_k = Σ_ab bias[k, a, b] v_a v_b
         for a in range(6):
             bias[:, a, :] = _P @ _cross_force(_P.T @ eye[a]) @ _P.T @ inertia
-        ww = bias[:, _W[:, None], _W[None, :]].reshape(6, 9)
-        wu = (bias[:, _W[:, None], _U[None, :]] + bias[:, _U[None, :], _W[:, None]]).reshape(6, 9)
-        G = np.ascontiguousarray(np.hstack([inertia, ww, wu]))
-        XT = X.T
-        if joint.kind == "revolute":  # Rz(q)ᵀ: (x, y) → c (x, y) + s (y, −x), rows 1:5
-            F = np.vstack([_J @ X[1:5], X])
-            B = np.hstack([XT[:, 1:5], -XT[:, 1:5] @ _J, XT[:, 0:1], XT[:, 5:6]])
-        else:  # shifted by q along z: v_xy += q (ω_y, −ω_x); back: n_xy += q (−f_y, f_x)
-            K = np.zeros((2, 6))
-            K[0, 2], K[1, 1] = 1.0, -1.0
-            F = np.vstack([K @ X, X])
-            B = np.hstack([XT, -XT[:, 1:2], XT[:, 2:3]])
-        joints.append((joint.kind == "revolute", F, G, B))
+        # ω_x u_x, ω_y u_y, ω_z u_z have no part in v ×_f I v (n: m (ω (u·c) − u (ω·c)),
+        # f: m ω × u), so their three coefficients (zero to round-off) are left out
+        ww = [bias[:, a, b] + bias[:, b, a] if a != b else bias[:, a, a] for a, b in _WW]
+        wu = [bias[:, a, 3 + b] + bias[:, 3 + b, a] for a, b in _WU]
+        G = np.column_stack([inertia, *ww, *wu])
+        joints.append((joint.kind == "revolute", X, G))
         C_parent = C
     a0 = np.zeros(6)
     a0[3:] = -(robot.base[:3, :3].T @ robot.gravity)  # gravity as an upward base acceleration
-    rows = joints[0][1] @ (_P @ a0)  # joint 0's F on the base acceleration
-    turned = joints[0][0] and bool(np.any(rows[0:4]) or np.any(rows[5:9]))
-    zz = 6  # the column of ω_z ω_z in G
-    out = (tuple(joints), (rows, turned, zz))
+    rows = joints[0][1] @ (_P @ a0)  # joint 0's X on the base acceleration
+    turned = bool(np.any(rows[1:3]) or np.any(rows[3:5])) if joints[0][0] else bool(
+        np.any(rows[1:3]))  # fmt: skip
+    # the force of joint i and the child's X_{i+1}ᵀ f_{i+1} in one product: H_i = [G_i | X_{i+1}ᵀ]
+    # on the rows [a; products; the child's force]; joint 0 (v = S q̇) has one product, ω_z²
+    fused = []
+    for i, (revolute, X, G) in enumerate(joints):
+        cols = G if i else G[:, :7]  # inertia, then ω_z ω_z first among the products
+        H = np.hstack([cols, joints[i + 1][1].T]) if i + 1 < len(joints) else cols
+        X, H = np.ascontiguousarray(X), np.ascontiguousarray(H)
+        for x in (X, H):
+            x.setflags(write=False)
+        fused.append((revolute, X, H, cols.shape[1] - 6))
+    rows.setflags(write=False)
+    out = (tuple(fused), (rows, turned))
     _CACHE[key] = out
     while len(_CACHE) > _CACHE_SIZE:
         try:
@@ -139,80 +150,109 @@ def inverse_dynamics_cols(robot, q, qd, qdd) -> np.ndarray:
     per sample: the layout of the dense check)."""
     q, qd, qdd = (np.asarray(x, float) for x in (q, qd, qdd))
     m, N = q.shape
-    joints, (base_rows, turned, zz) = _constants(robot)
+    joints, (base_rows, turned) = _constants(robot)
+    key = (robot.fingerprint, N)
+    pool = _BUFFERS.get(key)
+    if pool is None:
+        pool = _BUFFERS[key] = []
+        while len(_BUFFERS) > _BUFFER_KEYS:
+            try:
+                _BUFFERS.popitem(last=False)
+            except KeyError:  # emptied by another thread meanwhile
+                break
+    try:
+        bufs = pool.pop()
+    except IndexError:  # none spare: this call's own
+        bufs = [np.empty((H.shape[1], 2 * N)) for _, _, H, _ in joints]
+    try:
+        return _rnea(joints, base_rows, turned, q, qd, qdd, bufs)
+    finally:
+        pool.append(bufs)
+
+
+def _rnea(joints, rows, turned, q, qd, qdd, Zs) -> np.ndarray:
+    """:func:`inverse_dynamics_cols` in the buffers Zs: per joint (6 + k + 6, 2N), the rows
+    [W = (v | a) (v in the first N columns); the k bias products; the child's force turned back
+    (the last N columns)], so that the next joint's input W and this joint's
+    [a; products; child] are views."""
+    m, N = q.shape
     c, s = _cos_sin(q)
-    # per joint one buffer Z (p + 24, 2N): rows [the p rows scaled by sin q or q; W = (v | a)
-    # (6 rows, v in the first N columns); the 18 bias products (last N columns)], so that
-    # the next joint's input W and this joint's [a; products] are views
-    tmp = np.empty((4, 2, N))
-    forces = []
-    Z = None
-    for i, (revolute, F, G, _) in enumerate(joints):
-        p = 4 if revolute else 2
-        z = 0 if revolute else 5  # the row of S_i
-        Zn = np.empty((p + 24, 2 * N))
-        W = Zn[p : p + 6]
+    t1, t2 = np.empty((2, 2, N)), np.empty((2, 2, N))
+    for i, (revolute, X, _, _) in enumerate(joints):
+        Z = Zs[i]
+        W = Z[0:6]
         v, a = W[:, :N], W[:, N:]
+        z = 0 if revolute else 5  # the row of S_i
         if i == 0:  # the base is at rest: v = S q̇, a = X a0 (turned) + S q̈, no v ×ₘ S q̇
             v[:] = 0.0
-            a[:] = base_rows[p:, None]
-            if revolute and turned:
-                np.multiply.outer(base_rows[p + 1 : p + 5], c[0], out=a[1:5])
-                a[1:5] += np.multiply.outer(base_rows[0:4], s[0])
-            elif not revolute:
-                a[3:5] += np.multiply.outer(base_rows[0:2], q[0])
+            a[:] = rows[:, None]
+            if revolute and turned:  # Rz(q)ᵀ: (x, y) → (c x + s y, c y − s x)
+                for x, y in ((1, 2), (3, 4)):
+                    np.multiply(rows[x], c[0], out=a[x])
+                    a[x] += rows[y] * s[0]
+                    np.multiply(rows[y], c[0], out=a[y])
+                    a[y] -= rows[x] * s[0]
+            elif turned:  # shifted along z: u_xy += q (ω_y, −ω_x)
+                a[3] += rows[2] * q[0]
+                a[4] -= rows[1] * q[0]
             v[z] = qd[0]
             a[z] += qdd[0]
-            # v = S q̇ alone: of the bias products only ω_z² (revolute) is not zero
-            f = G[:, 0:6] @ a
-            if revolute:
-                f += np.multiply.outer(G[:, zz], qd[0] * qd[0])
-            forces.append(f)
-            Z = Zn
+            if revolute:  # v = S q̇ alone: of the bias products only ω_z² is not zero
+                np.multiply(qd[0], qd[0], out=Z[6, N:])
+            else:
+                Z[6, N:] = 0.0
             continue
-        assert Z is not None  # set by joint 0's branch
-        pp = Z.shape[0] - 24
-        np.matmul(F, Z[pp : pp + 6], out=Zn[: p + 6])
-        if revolute:  # (x, y) rows of v and a alike: c · X W + s · J X W
-            xy = W[1:5].reshape(4, 2, N)
-            xy *= c[i]
-            np.multiply(Zn[0:4].reshape(4, 2, N), s[i], out=tmp)
-            xy += tmp
-        else:
-            W[3:5].reshape(2, 2, N)[:] += Zn[0:2].reshape(2, 2, N) * q[i]
+        np.matmul(X, Zs[i - 1][0:6], out=W)  # v and a alike
+        if revolute:  # Rz(q)ᵀ on the (x, y) rows of ω and u: (c x + s y, c y − s x)
+            x, y = W[1:5:2].reshape(2, 2, N), W[2:5:2].reshape(2, 2, N)
+            np.multiply(y, s[i], out=t1)
+            np.multiply(x, s[i], out=t2)
+            x *= c[i]
+            x += t1
+            y *= c[i]
+            y -= t2
+        else:  # shifted by q along z: u_xy += q (ω_y, −ω_x)
+            W[3].reshape(2, N)[:] += W[2].reshape(2, N) * q[i]
+            W[4].reshape(2, N)[:] -= W[1].reshape(2, N) * q[i]
         v[z] += qd[i]
         a[z] += qdd[i]
         # a += v ×ₘ S q̇: ω × ẑ and v × ẑ (revolute), ω × ẑ on the linear part (prismatic)
         if revolute:
-            a[1:5:2] += qd[i] * v[2:5:2]
-            a[2:5:2] -= qd[i] * v[1:5:2]
+            np.multiply(v[2:5:2], qd[i], out=t1[0])
+            a[1:5:2] += t1[0]
+            np.multiply(v[1:5:2], qd[i], out=t1[0])
+            a[2:5:2] -= t1[0]
         else:
             a[3] += qd[i] * v[2]
             a[4] -= qd[i] * v[1]
-        products = Zn[p + 6 :, N:].reshape(2, 3, 3, N)
-        np.multiply(v[0:3, None], v[None, 0:3], out=products[0])
-        np.multiply(v[0:3, None], v[None, 3:6], out=products[1])
-        forces.append(G @ Zn[p:, N:])  # G [a; products]
-        Z = Zn
+        P = Z[6:18, N:]  # ω_a ω_b (a ≤ b), ω_a u_b: the order of _WW, _WU
+        np.multiply(v[0:3], v[0], out=P[0:3])
+        np.multiply(v[1:3], v[1], out=P[3:5])
+        np.multiply(v[2], v[2], out=P[5])
+        np.multiply(v[3:5], v[0], out=P[6:8])
+        np.multiply(v[4:6], v[1], out=P[8:10])
+        np.multiply(v[3:6:2], v[2], out=P[10:12])
     tau = np.empty((m, N))
-    back = np.empty((10, N))
     for i in reversed(range(m)):
-        revolute, _, _, B = joints[i]
-        f = forces[i]
+        revolute, _, H, _ = joints[i]
+        f = H @ Zs[i][:, N:]  # G [a; products] + X_{i+1}ᵀ (the child's force, turned back)
         tau[i] = f[0] if revolute else f[5]  # Sᵀ f: the moment about / the force along z
         if i == 0:
             break
-        if revolute:
-            np.multiply(f[1:5], c[i], out=back[0:4])
-            np.multiply(f[1:5], s[i], out=back[4:8])
-            back[8] = f[0]
-            back[9] = f[5]
-            forces[i - 1] += B @ back
-        else:
-            back[0:6] = f
-            np.multiply(f[4], q[i], out=back[6])
-            np.multiply(f[3], q[i], out=back[7])
-            forces[i - 1] += B @ back[:8]
+        back = Zs[i - 1][6 + joints[i - 1][3] :, N:]  # into the parent's rows
+        if revolute:  # Rz(q): (x, y) → (c x − s y, s x + c y)
+            back[0], back[5] = f[0], f[5]
+            x, y, tx, ty = f[1:5:2], f[2:5:2], t1[0], t2[0]
+            np.multiply(y, s[i], out=tx)
+            np.multiply(x, s[i], out=ty)
+            np.multiply(x, c[i], out=back[1:5:2])
+            back[1:5:2] -= tx
+            np.multiply(y, c[i], out=back[2:5:2])
+            back[2:5:2] += ty
+        else:  # shifted back along z: n_xy += q (−f_y, f_x)
+            back[:] = f
+            back[1] -= q[i] * f[4]
+            back[2] += q[i] * f[3]
     return tau
 
 
