@@ -133,8 +133,11 @@ def flange_pose_twist(robot, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray,
     o = Ts[:, :3, 3]
     T = T @ robot.tool
     r = T[:3, 3] - o
-    cross = z[:, [1, 2, 0]] * r[:, [2, 0, 1]] - z[:, [2, 0, 1]] * r[:, [1, 2, 0]]
-    lin = np.where(revolute[:, None], cross, z)
+    lin = np.empty_like(z)  # z × r (revolute) or z (prismatic)
+    lin[:, 0] = z[:, 1] * r[:, 2] - z[:, 2] * r[:, 1]
+    lin[:, 1] = z[:, 2] * r[:, 0] - z[:, 0] * r[:, 2]
+    lin[:, 2] = z[:, 0] * r[:, 1] - z[:, 1] * r[:, 0]
+    lin = np.where(revolute[:, None], lin, z)
     qd = np.asarray(qd, float)
     return T, np.concatenate([qd @ lin, (qd * revolute) @ z])
 
@@ -177,7 +180,8 @@ def limit_violations(robot, t: np.ndarray, D: np.ndarray, tau: np.ndarray | None
     if not names:
         return [], {}
     rows = [d for _, d in names]
-    dmax, dmin = D.max(axis=2), D.min(axis=2)  # (order+1, dof)
+    top = max(rows) + 1  # the derivatives checked (the control row n often is not)
+    dmax, dmin = D[:top].max(axis=2), D[:top].min(axis=2)  # (top, dof)
     has_tau = rows[-1] == -1
     if has_tau:
         assert tau is not None  # a torque row exists only where τ_max is finite

@@ -52,9 +52,13 @@ def segment_distances_robust(a1, b1, a2, b2) -> np.ndarray:
     if np.any(inside):
         s, t = np.where(inside, s, 0.0), np.where(inside, t, 0.0)
         np.copyto(out, _norm(r + s * d1 - t * d2), where=inside)
-    for x in (_point_segment(a1, a2, d2, E), _point_segment(b1, a2, d2, E),
-              _point_segment(a2, a1, d1, A), _point_segment(b2, a1, d1, A)):  # fmt: skip
-        np.minimum(out, x, out=out)
+    # the four ends against the other segment, in one pass over (3, 4M)
+    M = den.shape[0]
+    edges = _point_segment(np.concatenate((a1, b1, a2, b2), axis=1),
+                           np.concatenate((a2, a2, a1, a1), axis=1),
+                           np.concatenate((d2, d2, d1, d1), axis=1),
+                           np.concatenate((E, E, A, A)))  # fmt: skip
+    np.minimum(out, edges.reshape(4, M).min(axis=0), out=out)
     return out
 
 

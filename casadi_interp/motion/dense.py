@@ -77,8 +77,8 @@ def derivatives(knots: np.ndarray, controls: np.ndarray, dt: float, steps: int) 
     coef = coef.transpose(2, 0, 1).reshape(m * k, n + 1)
     vals = (coef @ powers.reshape(n + 1, -1)).reshape(m, k, n + 1, steps + 1)
     out = np.empty((n + 1, m, k * steps + 1))
-    s0, s1, s2 = out.strides  # out[:, :, :-1] seen as (n+1, dof, k, steps): a view
-    body = np.lib.stride_tricks.as_strided(out, (n + 1, m, k, steps), (s0, s1, steps * s2, s2))
+    body = out[:, :, :-1].reshape(n + 1, m, k, steps)  # a view: its last axis split
+    assert np.may_share_memory(body, out)
     np.copyto(body, vals[:, :, :, :steps].transpose(2, 0, 1, 3))
     out[:, :, -1] = vals[:, -1, :, steps].T
     return out
