@@ -120,11 +120,13 @@ def check(robot: Robot, model: CollisionModel | None, traj_or_Q: Any, times: Any
     t, Q = _samples(robot, traj_or_Q, times)
     report: dict[str, float] = {}
     bad = []
-    for key, a, b, d in pair_rows(robot, model, Q, obstacles, floor, self_collision):
-        k = int(np.argmin(d))
-        report[key] = min(report.get(key, math.inf), float(d[k]))
-        if d[k] < c - COLLISION_ATOL:
-            bad.append(CollisionViolation(a, b, float(t[k]), float(d[k]), c))
+    rows = pair_rows(robot, model, Q, obstacles, floor, self_collision)
+    least = np.stack([d for *_, d in rows]).argmin(axis=1).tolist() if rows else []
+    for (key, a, b, d), k in zip(rows, least):  # each row's least sample
+        dk = float(d[k])
+        report[key] = min(report.get(key, math.inf), dk)
+        if dk < c - COLLISION_ATOL:
+            bad.append(CollisionViolation(a, b, float(t[k]), dk, c))
     return CollisionCheck(tuple(sorted(bad, key=lambda v: v.distance)), report)
 
 
