@@ -26,13 +26,15 @@ import numpy as np
 
 __all__ = ["inverse_dynamics", "inverse_dynamics_cols"]
 
-# Spatial vectors are (6, …) arrays in the row order (ωz, ωx, ωy, vx, vy, vz): ω is rows 0:3,
-# the linear part rows 3:6, a rotation about z mixes the pairs (x, y) of rows 1:5 only and a
-# shift along z rows 3:5 only.
-_ORDER = np.array([2, 0, 1, 3, 4, 5])  # row r holds component _ORDER[r] of (ω; v)
+# Spatial vectors are (6, …) arrays in the row order (ωz, ωx, vx, ωy, vy, vz): a rotation about
+# z mixes the x rows 1:3 with the y rows 3:5 (contiguous blocks), a shift along z the linear
+# rows 2 and 4 with the angular ones 3 and 1.
+_ORDER = np.array([2, 0, 3, 1, 4, 5])  # row r holds component _ORDER[r] of (ω; v)
 _P = np.eye(6)[_ORDER]
-_WW = ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))  # the bias products: ω_a ω_b (a ≤ b)
-_WU = ((0, 0), (0, 1), (1, 1), (1, 2), (2, 0), (2, 2))  # and ω_a u_b about different axes
+#: the bias products v_r v_s (rows r, s) that v ×_f I v has: the six ω_a ω_b and the six ω_a u_b
+#: about different axes (u_a u_b and ω_a u_a have no part), in the order _rnea makes them
+_PAIRS = ((0, 0), (1, 0), (2, 0), (3, 0), (4, 0), (3, 1), (4, 1), (5, 1), (1, 1), (2, 3), (3, 3),
+          (5, 3))  # fmt: skip
 
 _CACHE: OrderedDict[str, tuple] = OrderedDict()
 _CACHE_SIZE = 16
@@ -97,18 +99,16 @@ def _constants(robot) -> tuple:
         bias = np.empty((6, 6, 6))  # (v ×_f I v)_k = Σ_ab bias[k, a, b] v_a v_b
         for a in range(6):
             bias[:, a, :] = _P @ _cross_force(_P.T @ eye[a]) @ _P.T @ inertia
-        # ω_x u_x, ω_y u_y, ω_z u_z have no part in v ×_f I v (n: m (ω (u·c) − u (ω·c)),
-        # f: m ω × u), so their three coefficients (zero to round-off) are left out
-        ww = [bias[:, a, b] + bias[:, b, a] if a != b else bias[:, a, a] for a, b in _WW]
-        wu = [bias[:, a, 3 + b] + bias[:, 3 + b, a] for a, b in _WU]
-        G = np.column_stack([inertia, *ww, *wu])
+        # ω_a u_a has no part in v ×_f I v (n: m (ω (u·c) − u (ω·c)), f: m ω × u), nor has
+        # u_a u_b: their coefficients (zero to round-off) are left out
+        bb = [bias[:, r, t] + bias[:, t, r] if r != t else bias[:, r, r] for r, t in _PAIRS]
+        G = np.column_stack([inertia, *bb])
         joints.append((joint.kind == "revolute", X, G))
         C_parent = C
     a0 = np.zeros(6)
     a0[3:] = -(robot.base[:3, :3].T @ robot.gravity)  # gravity as an upward base acceleration
     rows = joints[0][1] @ (_P @ a0)  # joint 0's X on the base acceleration
-    turned = bool(np.any(rows[1:3]) or np.any(rows[3:5])) if joints[0][0] else bool(
-        np.any(rows[1:3]))  # fmt: skip
+    turned = bool(np.any(rows[1:5]) if joints[0][0] else rows[1] or rows[3])  # xy (ω_xy) rows
     # the force of joint i and the child's X_{i+1}ᵀ f_{i+1} in one product: H_i = [G_i | X_{i+1}ᵀ]
     # on the rows [a; products; the child's force]; joint 0 (v = S q̇) has one product, ω_z²
     fused = []
@@ -177,6 +177,7 @@ def _rnea(joints, rows, turned, q, qd, qdd, Zs) -> np.ndarray:
     [a; products; child] are views."""
     m, N = q.shape
     c, s = _cos_sin(q)
+    rates = np.concatenate((qd, qdd), axis=1)  # (q̇ | q̈): what S adds to (v | a)
     t1, t2 = np.empty((2, 2, N)), np.empty((2, 2, N))
     for i, (revolute, X, _, _) in enumerate(joints):
         Z = Zs[i]
@@ -187,13 +188,13 @@ def _rnea(joints, rows, turned, q, qd, qdd, Zs) -> np.ndarray:
             v[:] = 0.0
             a[:] = rows[:, None]
             if revolute and turned:  # Rz(q)ᵀ: (x, y) → (c x + s y, c y − s x)
-                for x, y in ((1, 2), (3, 4)):
+                for x, y in ((1, 3), (2, 4)):
                     np.multiply(rows[x], c[0], out=a[x])
                     a[x] += rows[y] * s[0]
                     np.multiply(rows[y], c[0], out=a[y])
                     a[y] -= rows[x] * s[0]
             elif turned:  # shifted along z: u_xy += q (ω_y, −ω_x)
-                a[3] += rows[2] * q[0]
+                a[2] += rows[3] * q[0]
                 a[4] -= rows[1] * q[0]
             v[z] = qd[0]
             a[z] += qdd[0]
@@ -204,7 +205,7 @@ def _rnea(joints, rows, turned, q, qd, qdd, Zs) -> np.ndarray:
             continue
         np.matmul(X, Zs[i - 1][0:6], out=W)  # v and a alike
         if revolute:  # Rz(q)ᵀ on the (x, y) rows of ω and u: (c x + s y, c y − s x)
-            x, y = W[1:5:2].reshape(2, 2, N), W[2:5:2].reshape(2, 2, N)
+            x, y = W[1:3].reshape(2, 2, N), W[3:5].reshape(2, 2, N)
             np.multiply(y, s[i], out=t1)
             np.multiply(x, s[i], out=t2)
             x *= c[i]
@@ -212,47 +213,45 @@ def _rnea(joints, rows, turned, q, qd, qdd, Zs) -> np.ndarray:
             y *= c[i]
             y -= t2
         else:  # shifted by q along z: u_xy += q (ω_y, −ω_x)
-            W[3].reshape(2, N)[:] += W[2].reshape(2, N) * q[i]
+            W[2].reshape(2, N)[:] += W[3].reshape(2, N) * q[i]
             W[4].reshape(2, N)[:] -= W[1].reshape(2, N) * q[i]
-        v[z] += qd[i]
-        a[z] += qdd[i]
+        W[z] += rates[i]
         # a += v ×ₘ S q̇: ω × ẑ and v × ẑ (revolute), ω × ẑ on the linear part (prismatic)
-        if revolute:
-            np.multiply(v[2:5:2], qd[i], out=t1[0])
-            a[1:5:2] += t1[0]
-            np.multiply(v[1:5:2], qd[i], out=t1[0])
-            a[2:5:2] -= t1[0]
+        if revolute:  # (x, y) += q̇ (y, −x) for ω and u
+            np.multiply(v[3:5], qd[i], out=t1[0])
+            a[1:3] += t1[0]
+            np.multiply(v[1:3], qd[i], out=t1[0])
+            a[3:5] -= t1[0]
         else:
-            a[3] += qd[i] * v[2]
+            a[2] += qd[i] * v[3]
             a[4] -= qd[i] * v[1]
-        P = Z[6:18, N:]  # ω_a ω_b (a ≤ b), ω_a u_b: the order of _WW, _WU
-        np.multiply(v[0:3], v[0], out=P[0:3])
-        np.multiply(v[1:3], v[1], out=P[3:5])
-        np.multiply(v[2], v[2], out=P[5])
-        np.multiply(v[3:5], v[0], out=P[6:8])
-        np.multiply(v[4:6], v[1], out=P[8:10])
-        np.multiply(v[3:6:2], v[2], out=P[10:12])
+        P = Z[6:18, N:]  # the products of _PAIRS
+        np.multiply(v[0:5], v[0], out=P[0:5])
+        np.multiply(v[3:6], v[1], out=P[5:8])
+        np.multiply(v[1], v[1], out=P[8])
+        np.multiply(v[2:4], v[3], out=P[9:11])
+        np.multiply(v[5], v[3], out=P[11])
     tau = np.empty((m, N))
     for i in reversed(range(m)):
         revolute, _, H, _ = joints[i]
-        f = H @ Zs[i][:, N:]  # G [a; products] + X_{i+1}ᵀ (the child's force, turned back)
+        # f_i = G [a; products] + X_{i+1}ᵀ (the child's force turned back), made in the
+        # parent's rows for f_i turned back (joint 0: its own)
+        f = Zs[i - 1][6 + joints[i - 1][3] :, N:] if i else np.empty((6, N))
+        np.matmul(H, Zs[i][:, N:], out=f)
         tau[i] = f[0] if revolute else f[5]  # Sᵀ f: the moment about / the force along z
         if i == 0:
             break
-        back = Zs[i - 1][6 + joints[i - 1][3] :, N:]  # into the parent's rows
-        if revolute:  # Rz(q): (x, y) → (c x − s y, s x + c y)
-            back[0], back[5] = f[0], f[5]
-            x, y, tx, ty = f[1:5:2], f[2:5:2], t1[0], t2[0]
+        if revolute:  # Rz(q): (x, y) → (c x − s y, s x + c y), in place
+            x, y, tx, ty = f[1:3], f[3:5], t1[0], t2[0]
             np.multiply(y, s[i], out=tx)
             np.multiply(x, s[i], out=ty)
-            np.multiply(x, c[i], out=back[1:5:2])
-            back[1:5:2] -= tx
-            np.multiply(y, c[i], out=back[2:5:2])
-            back[2:5:2] += ty
+            x *= c[i]
+            x -= tx
+            y *= c[i]
+            y += ty
         else:  # shifted back along z: n_xy += q (−f_y, f_x)
-            back[:] = f
-            back[1] -= q[i] * f[4]
-            back[2] += q[i] * f[3]
+            f[1] -= q[i] * f[4]
+            f[3] += q[i] * f[2]
     return tau
 
 
