@@ -188,11 +188,11 @@ def _rnea(joints, rows, turned, q, qd, qdd, Zs) -> np.ndarray:
             v[:] = 0.0
             a[:] = rows[:, None]
             if revolute and turned:  # Rz(q)ᵀ: (x, y) → (c x + s y, c y − s x)
-                for x, y in ((1, 3), (2, 4)):
-                    np.multiply(rows[x], c[0], out=a[x])
-                    a[x] += rows[y] * s[0]
-                    np.multiply(rows[y], c[0], out=a[y])
-                    a[y] -= rows[x] * s[0]
+                for ix, iy in ((1, 3), (2, 4)):
+                    np.multiply(rows[ix], c[0], out=a[ix])
+                    a[ix] += rows[iy] * s[0]
+                    np.multiply(rows[iy], c[0], out=a[iy])
+                    a[iy] -= rows[ix] * s[0]
             elif turned:  # shifted along z: u_xy += q (ω_y, −ω_x)
                 a[2] += rows[3] * q[0]
                 a[4] -= rows[1] * q[0]
