@@ -84,8 +84,10 @@ def segment_distances(a1, b1, a2, b2) -> np.ndarray:
     np.copyto(s, s_t, where=(t != tc) | (E <= 0))  # a point segment 2: s from t = 0
     out = _norm(r + s * d1 - tc * d2)
     near = (den <= 1e-8 * A * E) & (A > 0) & (E > 0)  # s = 0 is off by up to sin(angle)·length
-    if np.any(near):
-        out[near] = segment_distances_robust(*(x[:, near] for x in (a1, b1, a2, b2)))
+    if np.any(near):  # the few pairs by their flat indices (cheaper than a boolean mask)
+        idx = np.flatnonzero(near)
+        flat = (np.take(x.reshape(3, -1), idx, axis=1) for x in (a1, b1, a2, b2))
+        out.reshape(-1)[idx] = segment_distances_robust(*flat)
     return out
 
 
