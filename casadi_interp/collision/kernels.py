@@ -66,28 +66,100 @@ def segment_distances(a1, b1, a2, b2) -> np.ndarray:
     """(P, N) segment–segment distances of (3, P, N) end points by the closed-form clamping
     of Ericson (Real-Time Collision Detection, 5.1.9): the optimal s, then t for it, then s
     again where t was clamped; near-parallel pairs (sin² of the angle ≤ 1e-8) go to the
-    five-candidate :func:`segment_distances_robust`. About 3x cheaper than that function;
-    the tests check that both agree to 1e-12, near-parallel and degenerate segments included."""
-    d1, d2, r = b1 - a1, b2 - a2, a1 - a2
-    A, E, B = _dot(d1, d1), _dot(d2, d2), _dot(d1, d2)
-    C, F = _dot(d1, r), _dot(d2, r)
-    den = A * E - B * B
+    five-candidate fallback (:func:`segment_distances_robust`'s). About 3x cheaper than that
+    function; the tests check that both agree to 1e-12, near-parallel and degenerate segments
+    included."""
+    return segment_distances_stacked(np.stack((b1 - a1, b2 - a2, a1 - a2), axis=1))
+
+
+def segment_distances_stacked(V: np.ndarray) -> np.ndarray:
+    """:func:`segment_distances` of the differences d1 = b1 − a1, d2 = b2 − a2, r = a1 − a2
+    stacked (3, 3, P, N) (a caller whose end points are linear in its data, as
+    collision.pair_rows', makes them by one product): the five dot products by three
+    multiplications and two sums, every derivation after them in place."""
+    X = np.empty((3, 5) + V.shape[2:])
+    np.multiply(V[:, 0:2], V[:, 0:2], out=X[:, 0:2])  # d1·d1, d2·d2
+    np.multiply(V[:, 0:1], V[:, 1:3], out=X[:, 2:4])  # d1·d2, d1·r
+    np.multiply(V[:, 1], V[:, 2], out=X[:, 4])  # d2·r
+    G = X[0] + X[1]
+    G += X[2]  # (5, P, N): x0 y0 + x1 y1 + x2 y2, as _dot
+    d1, d2, r = V[:, 0], V[:, 1], V[:, 2]
+    A, E, B, C, F = G
+    AE = A * E
+    den = B * B
+    np.subtract(AE, den, out=den)
     # divide(..., where=) and copyto(where=) rather than np.where: no 0/0 and ~5x faster
     s, t, s_t = np.zeros_like(den), np.zeros_like(den), np.zeros_like(den)
+    num = B * F
+    num -= C * E
     # (near-)parallel: every s is as good on the lines; start from s = 0
-    np.divide(B * F - C * E, den, out=s, where=den > 1e-12 * A * E)
-    np.clip(s, 0.0, 1.0, out=s)
-    np.divide(B * s + F, E, out=t, where=E > 0)
-    tc = np.clip(t, 0.0, 1.0)
-    np.divide(B * tc - C, A, out=s_t, where=A > 0)
-    np.clip(s_t, 0.0, 1.0, out=s_t)
-    np.copyto(s, s_t, where=(t != tc) | (E <= 0))  # a point segment 2: s from t = 0
-    out = _norm(r + s * d1 - tc * d2)
-    near = (den <= 1e-8 * A * E) & (A > 0) & (E > 0)  # s = 0 is off by up to sin(angle)·length
-    if np.any(near):  # the few pairs by their flat indices (cheaper than a boolean mask)
+    np.divide(num, den, out=s, where=den > 1e-12 * AE)
+    _unit(s)
+    np.multiply(B, s, out=num)
+    num += F
+    e_pos = E > 0
+    np.divide(num, E, out=t, where=e_pos)
+    tc = np.maximum(t, 0.0)
+    np.minimum(tc, 1.0, out=tc)
+    np.multiply(B, tc, out=num)
+    num -= C
+    a_pos = A > 0
+    np.divide(num, A, out=s_t, where=a_pos)
+    _unit(s_t)
+    redo = t != tc
+    redo |= ~e_pos  # a point segment 2: s from t = 0
+    np.copyto(s, s_t, where=redo)
+    Y = d1 * s
+    Y += r
+    Z = d2 * tc
+    Y -= Z
+    Y *= Y
+    out = Y[0] + Y[1]
+    out += Y[2]
+    np.sqrt(out, out=out)
+    near = den <= 1e-8 * AE  # s = 0 is off by up to sin(angle)·length
+    near &= a_pos
+    near &= e_pos
+    if near.any():  # the few pairs by their flat indices (cheaper than a boolean mask)
         idx = np.flatnonzero(near)
-        flat = (np.take(x.reshape(3, -1), idx, axis=1) for x in (a1, b1, a2, b2))
-        out.reshape(-1)[idx] = segment_distances_robust(*flat)
+        g = np.take(G.reshape(5, -1), idx, axis=1)
+        f1, f2, fr = (np.take(x.reshape(3, -1), idx, axis=1) for x in (d1, d2, r))
+        out.reshape(-1)[idx] = _robust_differences(f1, f2, fr, g)
+    return out
+
+
+def _unit(x: np.ndarray) -> None:
+    """x clipped to [0, 1] in place (np.clip's bounds, without its wrapper's cost)."""
+    np.maximum(x, 0.0, out=x)
+    np.minimum(x, 1.0, out=x)
+
+
+def _robust_differences(d1, d2, r, G) -> np.ndarray:
+    """:func:`segment_distances_robust` of (3, M) differences d1 = b1 − a1, d2 = b2 − a2,
+    r = a1 − a2 and their dot products G = (A, E, B, C, F) (5, M): the end points' offsets
+    from the other segment's start as r, r + d1, −r, d2 − r."""
+    A, E, B, C, F = G
+    AE = A * E
+    den = AE - B * B
+    ok = den > 1e-14 * np.maximum(AE, 1e-300)
+    s, t = np.zeros_like(den), np.zeros_like(den)
+    np.divide(B * F - C * E, den, out=s, where=ok)
+    np.divide(A * F - B * C, den, out=t, where=ok)
+    inside = ok & (s > 0) & (s < 1) & (t > 0) & (t < 1)
+    out = np.full_like(den, np.inf)
+    if inside.any():
+        s, t = np.where(inside, s, 0.0), np.where(inside, t, 0.0)
+        np.copyto(out, _norm(r + s * d1 - t * d2), where=inside)
+    # the four ends against the other segment, in one pass over (3, 4M)
+    M = den.shape[0]
+    pa = np.concatenate((r, r + d1, -r, d2 - r), axis=1)
+    d = np.concatenate((d2, d2, d1, d1), axis=1)
+    dd = np.concatenate((E, E, A, A))
+    u = np.zeros_like(dd)
+    np.divide(_dot(pa, d), dd, out=u, where=dd > 0)
+    _unit(u)
+    pa -= u * d
+    np.minimum(out, _norm(pa).reshape(4, M).min(axis=0), out=out)
     return out
 
 

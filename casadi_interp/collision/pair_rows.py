@@ -11,7 +11,7 @@ import numpy as np
 from ..errors import InputError
 from ..robot.frames import link_transforms_cols
 from ..robot.model import Robot
-from .kernels import obstacle_distances, segment_distances
+from .kernels import obstacle_distances, segment_distances_stacked
 from .model import CollisionModel
 from .shapes import Plane
 from .smooth import default_floor, obstacle_groups
@@ -29,6 +29,11 @@ class _Layout(NamedTuple):
     k2: np.ndarray
     pair_ids: np.ndarray  # pairs that have capsules on both links
     pair_first: np.ndarray  # first capsule pair of each
+    radii: np.ndarray  # (P, 1): r[k1] + r[k2]
+    #: (3P,) each: the capsule pairs' differences d1 = b1 − a1, d2 = b2 − a2, r = a1 − a2 as
+    #: end rows plus − end rows minus (all d1, then all d2, then all r)
+    plus: np.ndarray
+    minus: np.ndarray
     floor: Plane  # the model's default floor (smooth.default_floor)
     #: per exempt tuple, made on first use: (capsules checked, their links, each link's first)
     kept: dict[tuple[str, ...], tuple[np.ndarray, np.ndarray, np.ndarray]]
@@ -47,11 +52,11 @@ def _layout(model: CollisionModel) -> _Layout:
     owner = np.array([i for i, caps in enumerate(model.capsules) for _ in caps], dtype=int)
     r = np.array([c.radius for cs in model.capsules for c in cs], dtype=float)
     caps = [(i, c) for i, cs in enumerate(model.capsules) for c in cs]
-    ends = np.zeros((2 * len(caps), 4 * len(model.capsules)))
+    K = len(caps)
+    ends = np.zeros((2 * K, 4 * len(model.capsules)))
     for k, (i, c) in enumerate(caps):  # world end = [R_i | p_i] [x; 1]
         ends[k, 4 * i : 4 * i + 4] = (*c.a, 1.0)
-        ends[len(caps) + k, 4 * i : 4 * i + 4] = (*c.b, 1.0)
-    ends.setflags(write=False)
+        ends[K + k, 4 * i : 4 * i + 4] = (*c.b, 1.0)
     pairs = tuple(model.checked_pairs())
     k1, k2, pid = [], [], []
     for n, (i, j) in enumerate(pairs):
@@ -60,9 +65,12 @@ def _layout(model: CollisionModel) -> _Layout:
                 k1.append(int(a))
                 k2.append(int(b))
                 pid.append(n)
+    i1, i2 = np.array(k1, dtype=int), np.array(k2, dtype=int)
+    ends.setflags(write=False)
     ids, first = np.unique(np.array(pid, dtype=int), return_index=True)
-    out = _Layout(owner, r, ends, pairs, np.array(k1, dtype=int), np.array(k2, dtype=int),
-                  ids, first, default_floor(model), {})  # fmt: skip
+    plus, minus = np.concatenate([K + i1, K + i2, i1]), np.concatenate([i1, i2, i2])
+    out = _Layout(owner, r, ends, pairs, i1, i2, ids, first, (r[i1] + r[i2])[:, None], plus,
+                  minus, default_floor(model), {})  # fmt: skip
     _LAYOUTS[id(model)] = (model, out)
     while len(_LAYOUTS) > 32:
         _LAYOUTS.popitem(last=False)
@@ -97,9 +105,9 @@ def pair_rows(robot: Robot, model: CollisionModel, Q: np.ndarray, obstacles, flo
                                     axis=0)  # fmt: skip
             out += [(key, model.links[u], key, d[row]) for row, u in enumerate(uniq)]
     if self_collision and lay.k1.size:
-        k1, k2 = lay.k1, lay.k2
-        d = segment_distances(Aw[:, k1], Bw[:, k1], Aw[:, k2], Bw[:, k2])
-        d -= (r[k1] + r[k2])[:, None]
+        V = np.subtract(np.take(W, lay.plus, axis=1), np.take(W, lay.minus, axis=1))
+        d = segment_distances_stacked(V.reshape(3, 3, lay.k1.size, -1))
+        d -= lay.radii
         d = np.minimum.reduceat(d, lay.pair_first, axis=0)
         for row, n in enumerate(lay.pair_ids):
             la, lb = model.links[lay.pairs[n][0]], model.links[lay.pairs[n][1]]
