@@ -132,6 +132,9 @@ def test_dense_samples_equal_sample_on_the_dense_grid():
             S = traj.sample(t).transpose(1, 2, 0)
             assert D.shape == S.shape
             assert np.abs(D - S).max() <= 1e-13 * (1 + np.abs(S).max())
+            for top in range(order + 2):  # the leading rows alone: the same numbers
+                t2, D2 = traj.dense_samples(ppi, rate, top=top)
+                assert np.array_equal(t2, t) and np.array_equal(D2, D[: top + 1])
 
 
 def test_numpy_flange_pose_and_twist_equal_the_robots():

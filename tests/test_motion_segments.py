@@ -51,6 +51,11 @@ def test_splice_of_a_splice_and_dense_grid():
         assert np.any(g == t0)
     assert set(np.round(s.knot_times, 12)) >= {0.0, 0.5, 1.2, 2.2}
     assert s.knots.shape == (len(s.knot_times), 4, 3)
+    t, D = s.dense_samples(10, 100.0)
+    assert np.array_equal(t, g) and D.shape == (5, 3, g.size)
+    for top in (0, 2, 4, 9):  # the leading rows alone
+        t2, D2 = s.dense_samples(10, 100.0, top=top)
+        assert np.array_equal(t2, g) and np.array_equal(D2, D[: top + 1])
 
 
 @pytest.mark.parametrize("row, what", [(0, "position"), (1, "velocity"), (3, "jerk")])

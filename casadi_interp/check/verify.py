@@ -250,8 +250,10 @@ def check(traj, robot, target, points_per_interval: int = 50, rate: float = 1000
     (:meth:`~casadi_interp.motion.trajectory.Trajectory.dense_samples`), the torques by the batched
     spatial RNEA (:func:`~casadi_interp.robot.rnea.inverse_dynamics_cols`), the limits from
     each joint's extremes."""
-    t, D = traj.dense_samples(points_per_interval, rate)  # (order+1, dof, N)
     n = traj.order
+    # (top+1, dof, N): q … the jerk (the checked derivatives; the control row of an order-4
+    # chain is not)
+    t, D = traj.dense_samples(points_per_interval, rate, top=min(n, 3))
     qdd = D[2] if n >= 2 else np.zeros_like(D[0])
     names = _cached(_LIMIT_CACHE, (robot.fingerprint, n), lambda: _limit_rows(robot, n))[0]
     torque = any(d == -1 for _, d in names)  # no finite τ_max: no torques to compute

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 import numbers
+from functools import lru_cache
 
 import numpy as np
 
@@ -56,15 +57,11 @@ def grid(knot_times: np.ndarray, points_per_interval: int,
     return steps, out
 
 
-def derivatives(knots: np.ndarray, controls: np.ndarray, dt: float, steps: int) -> np.ndarray:
-    """Every derivative D (order+1, dof, k·steps+1) on the full grid of :func:`grid` (not
-    a degenerate one) from the knot states (k+1, n, dof) and the controls (k, dof).
-
-    The grid puts the same offsets s_j = j dt / steps into every interval, so all
-    derivatives at all samples are one product of the knot coefficients (dof·k, n+1) with the
-    fixed powers s_j^p / p! shifted per derivative ((n+1), (n+1)·(steps+1)), instead of a
-    Horner pass per sample."""
-    k, n, m = controls.shape[0], knots.shape[1], controls.shape[1]
+@lru_cache(maxsize=64)
+def _powers(n: int, top: int, dt: float, steps: int) -> np.ndarray:
+    """The fixed powers s_j^p / p! of :func:`derivatives` shifted per derivative, [p, d, j] for
+    the derivatives d ≤ top, as (n+1, (top+1)·(steps+1)); cached per (n, top, dt, steps): the
+    same plan layout (intervals, duration, grid) reuses them."""
     s = dt * np.arange(steps + 1, dtype=float) / steps  # the last one: s = dt, t = T
     powers = np.zeros((n + 1, n + 1, steps + 1))  # [p + d, d]: s^p / p!
     powers[0, 0] = 1.0
@@ -72,12 +69,31 @@ def derivatives(knots: np.ndarray, controls: np.ndarray, dt: float, steps: int) 
         powers[p, 0] = powers[p - 1, 0] * s / p
     for d in range(1, n + 1):
         powers[d:, d] = powers[: n + 1 - d, 0]
+    out = np.ascontiguousarray(powers[:, : top + 1]).reshape(n + 1, -1)
+    out.setflags(write=False)
+    return out
+
+
+def derivatives(knots: np.ndarray, controls: np.ndarray, dt: float, steps: int,
+                top: int | None = None) -> np.ndarray:  # fmt: skip
+    """Every derivative D (order+1, dof, k·steps+1) on the full grid of :func:`grid` (not
+    a degenerate one) from the knot states (k+1, n, dof) and the controls (k, dof); ``top``:
+    the derivatives 0 … top alone (top+1, dof, k·steps+1), bitwise the same rows.
+
+    The grid puts the same offsets s_j = j dt / steps into every interval, so all
+    derivatives at all samples are one product of the knot coefficients (dof·k, n+1) with the
+    fixed powers s_j^p / p! shifted per derivative ((n+1), (top+1)·(steps+1)), instead of a
+    Horner pass per sample."""
+    k, n, m = controls.shape[0], knots.shape[1], controls.shape[1]
+    top = n if top is None else min(int(top), n)
+    powers = _powers(n, top, float(dt), int(steps))
     # [x_i[0], ..., x_i[n-1], u_i] per interval, as (dof, k, n+1)
-    coef = np.concatenate((knots[:-1], controls[:, None, :]), axis=1)
-    coef = coef.transpose(2, 0, 1).reshape(m * k, n + 1)
-    vals = (coef @ powers.reshape(n + 1, -1)).reshape(m, k, n + 1, steps + 1)
-    out = np.empty((n + 1, m, k * steps + 1))
-    body = out[:, :, :-1].reshape(n + 1, m, k, steps)  # a view: its last axis split
+    coef = np.empty((m, k, n + 1))
+    coef[:, :, :n] = knots[:-1].transpose(2, 0, 1)
+    coef[:, :, n] = controls.T
+    vals = (coef.reshape(m * k, n + 1) @ powers).reshape(m, k, top + 1, steps + 1)
+    out = np.empty((top + 1, m, k * steps + 1))
+    body = out[:, :, :-1].reshape(top + 1, m, k, steps)  # a view: its last axis split
     assert np.may_share_memory(body, out)
     np.copyto(body, vals[:, :, :, :steps].transpose(2, 0, 1, 3))
     out[:, :, -1] = vals[:, -1, :, steps].T

@@ -103,12 +103,15 @@ class Derivatives:
             raise InputError(f"t: expected one time [s], got shape {np.shape(t)}")
         return self.sample(t)[0, : self.order].copy()
 
-    def dense_samples(self, points_per_interval: int = 50,
-                      rate: float = 1000.0) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    def dense_samples(self, points_per_interval: int = 50, rate: float = 1000.0,
+                      top: int | None = None) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
         """(t, D): the times of ``dense_times(points_per_interval, rate)`` and every derivative
-        there as columns, D of shape (order+1, dof, N) (``D[d]`` = ``sample(t)[:, d, :].T``)."""
+        there as columns, D of shape (order+1, dof, N) (``D[d]`` = ``sample(t)[:, d, :].T``);
+        ``top``: the derivatives 0 … top alone."""
         t = self.dense_times(points_per_interval, rate)  # type: ignore[attr-defined]
-        return t, np.ascontiguousarray(self.sample(t).transpose(1, 2, 0))
+        S = self.sample(t)
+        rows = S.shape[1] if top is None else min(int(top) + 1, S.shape[1])
+        return t, np.ascontiguousarray(S[:, :rows].transpose(1, 2, 0))
 
     def _derivative(self, t: Any, d: int) -> np.ndarray:
         values = self.sample(t)

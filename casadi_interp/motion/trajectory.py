@@ -250,15 +250,17 @@ class Trajectory(Derivatives):
         """
         return dense.grid(self._knot_times, points_per_interval, rate)[1]
 
-    def dense_samples(self, points_per_interval: int = 50,
-                      rate: float = 1000.0) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    def dense_samples(self, points_per_interval: int = 50, rate: float = 1000.0,
+                      top: int | None = None) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
         """(t, D): the times of :meth:`dense_times` and every derivative there as columns,
         D (order+1, dof, N) with ``D[d]`` = ``sample(t)[:, d, :].T`` (to round-off), by one
-        matrix product (:func:`.dense.derivatives`)."""
+        matrix product (:func:`.dense.derivatives`); ``top``: the derivatives 0 … top alone
+        (the same rows)."""
         steps, t = dense.grid(self._knot_times, points_per_interval, rate)
         if t.shape[0] != self.intervals * steps + 1:  # a degenerate grid (dt below round-off)
-            return t, np.ascontiguousarray(self.sample(t).transpose(1, 2, 0))
-        return t, dense.derivatives(self._knots, self.controls, self.dt, steps)
+            rows = self.order + 1 if top is None else min(int(top), self.order) + 1
+            return t, np.ascontiguousarray(self.sample(t)[:, :rows].transpose(1, 2, 0))
+        return t, dense.derivatives(self._knots, self.controls, self.dt, steps, top)
 
     def with_robot(self, robot: object | None) -> Trajectory:
         """Return a copy of this trajectory bound to ``robot`` (used by :meth:`torques`)."""

@@ -160,8 +160,8 @@ def goal_collision(robot: Robot, case: Case, q_end: np.ndarray | None = None) ->
 def clearance_report(robot: Robot, traj: Trajectory, chk: verify.Check) -> dict[str, float]:
     """The result's clearance report: the link axes on a 100 Hz grid (~1 ms), and the exact
     capsule distances of the dense check where a workspace was given."""
-    t, D = traj.dense_samples(5, 100.0)
-    out = report(robot, t, np.ascontiguousarray(D[0].T))
+    t, D = traj.dense_samples(5, 100.0, top=0)
+    out = report(robot, t, D[0].T)
     out.update(chk.clearance)
     return out
 
