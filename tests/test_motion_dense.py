@@ -28,6 +28,11 @@ def test_dense_times(duration: float, intervals: int, ppi: int, rate: float) -> 
     for i in range(intervals):
         inside = (times >= tr.knot_times[i]) & (times < tr.knot_times[i + 1])
         assert inside.sum() >= ppi
+    # the same grid again (from the cache): equal, and a copy of its own
+    want = times.copy()
+    times[:] = -1.0
+    again = tr.dense_times(points_per_interval=ppi, rate=rate)
+    assert np.array_equal(again, want) and again.flags.writeable
 
 
 def test_dense_times_bad_arguments() -> None:

@@ -161,9 +161,15 @@ def _limit_rows(robot, order: int) -> tuple:
         mid = np.where(position, 0.5 * (lo + hi), 0.0)
         half = np.where(position, 0.5 * (hi - lo), hi)
     slack = (lo - LIMIT_RTOL * np.abs(lo) - LIMIT_ATOL, hi + LIMIT_RTOL * np.abs(hi) + LIMIT_ATOL)
-    for x in (lo, hi, mid, half, *slack):
+    # the ratios' centre and divisor where the half-width is finite (else 0 and 1: no inf − inf
+    # and no 0/0 to silence), the ratio 0 where it is not
+    finite = np.isfinite(half)
+    mid_f = np.where(finite, mid, 0.0)
+    half_f = np.where(finite & (half > 0), half, 1.0)
+    for x in (lo, hi, mid, half, *slack, finite, mid_f, half_f):
         x.setflags(write=False)
-    return [(name, d) for name, d, _, _ in keep], lo, hi, slack, mid, half
+    ratio = (mid_f, half_f, None if finite.all() else finite)
+    return [(name, d) for name, d, _, _ in keep], lo, hi, slack, ratio
 
 
 def limit_violations(robot, t: np.ndarray, D: np.ndarray, tau: np.ndarray | None
@@ -175,24 +181,31 @@ def limit_violations(robot, t: np.ndarray, D: np.ndarray, tau: np.ndarray | None
     (one max and one min over all samples of every derivative and of the torques), so only a
     row that breaks a limit is searched for its worst sample."""
     order = D.shape[0] - 1
-    names, lo, hi, (slack_lo, slack_hi), mid, half = _cached(
+    names, lo, hi, (slack_lo, slack_hi), (mid, half, finite) = _cached(
         _LIMIT_CACHE, (robot.fingerprint, order), lambda: _limit_rows(robot, order))
     if not names:
         return [], {}
     rows = [d for _, d in names]
     top = max(rows) + 1  # the derivatives checked (the control row n often is not)
-    dmax, dmin = D[:top].max(axis=2), D[:top].min(axis=2)  # (top, dof)
-    has_tau = rows[-1] == -1
-    if has_tau:
+    ext = np.empty((2, len(rows), D.shape[1]))  # each quantity's max and min, (quantities, dof)
+    vmax, vmin = ext
+    if rows[:top] == list(range(top)):  # every derivative up to the checked one: in place
+        np.max(D[:top], axis=2, out=vmax[:top])
+        np.min(D[:top], axis=2, out=vmin[:top])
+    else:
+        ds = [qi for qi, d in enumerate(rows) if d >= 0]
+        vmax[ds], vmin[ds] = (D[[rows[qi] for qi in ds]].max(axis=2),
+                              D[[rows[qi] for qi in ds]].min(axis=2))  # fmt: skip
+    if rows[-1] == -1:
         assert tau is not None  # a torque row exists only where τ_max is finite
-        tmax, tmin = tau.max(axis=1), tau.min(axis=1)
-    vmax = np.array([dmax[d] if d >= 0 else tmax for d in rows])  # (quantities, dof)
-    vmin = np.array([dmin[d] if d >= 0 else tmin for d in rows])
-    finite = np.isfinite(half)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        worst = np.where(finite, np.maximum(vmax - mid, mid - vmin), 0.0)
-        r = np.where(finite, worst / np.where(half > 0, half, 1.0), 0.0)
-    ratios = dict(zip((name for name, _ in names), r.max(axis=1).tolist()))
+        np.max(tau, axis=1, out=vmax[-1])
+        np.min(tau, axis=1, out=vmin[-1])
+    worst = vmax - mid
+    np.maximum(worst, mid - vmin, out=worst)
+    worst /= half
+    if finite is not None:
+        worst[~finite] = 0.0
+    ratios = dict(zip((name for name, _ in names), worst.max(axis=1).tolist()))
     out = []
     for qi, j in zip(*np.nonzero((vmax > slack_hi) | (vmin < slack_lo))):
         vals = D[rows[qi], j] if rows[qi] >= 0 or tau is None else tau[j]

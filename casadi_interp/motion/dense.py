@@ -37,11 +37,35 @@ def steps_per_interval(dt: float, intervals: int, points_per_interval: int, rate
     return steps
 
 
+#: (knot times' bytes, points per interval, rate) -> (steps, read-only times) of valid grids
+_GRIDS: dict[tuple, tuple[int, np.ndarray]] = {}
+
+
 def grid(knot_times: np.ndarray, points_per_interval: int,
          rate: float) -> tuple[int, np.ndarray]:  # fmt: skip
     """(steps per interval, the sorted unique times [s]) over [0, T] of the knots
     ``knot_times`` (k+1, uniform, the last exactly T): every interval split into the same
-    steps, the knots exactly on the grid."""
+    steps, the knots exactly on the grid. A grid made once for the same knot times and
+    arguments (a plain int and number: validated when first made) is copied from a cache."""
+    key = None
+    if type(points_per_interval) is int and type(rate) in (int, float):
+        key = (knot_times.tobytes(), points_per_interval, rate)
+        hit = _GRIDS.get(key)
+        if hit is not None:
+            return hit[0], hit[1].copy()
+    steps, out = _grid(knot_times, points_per_interval, rate)
+    if key is not None:
+        if len(_GRIDS) >= 64:
+            _GRIDS.clear()
+        keep = out.copy()
+        keep.setflags(write=False)
+        _GRIDS[key] = (steps, keep)
+    return steps, out
+
+
+def _grid(knot_times: np.ndarray, points_per_interval: int,
+          rate: float) -> tuple[int, np.ndarray]:  # fmt: skip
+    """:func:`grid`, made."""
     k = knot_times.size - 1
     duration = float(knot_times[-1])
     dt = duration / k
