@@ -96,7 +96,8 @@ def _cached(cache: OrderedDict, key, make):
 
 
 def _fk_constants(robot) -> tuple:
-    """(revolute? (dof,), O0, O1, O2 (dof, 4, 4), axes (dof, 3)) with origin_i · motion_i(q) =
+    """(revolute? (dof,), O0, O1, O2 (dof, 4, 4), axes (dof, 3), all revolute?) with
+    origin_i · motion_i(q) =
     O0 + sin q · O1 + (1 − cos q) · O2 (Rodrigues, revolute) or O0 + q · O1 (prismatic)."""
     m = robot.dof
     O0, O1, O2 = (np.zeros((m, 4, 4)) for _ in range(3))
@@ -112,19 +113,22 @@ def _fk_constants(robot) -> tuple:
     axes = np.array([j.axis for j in robot.joints], float)
     for x in (revolute, O0, O1, O2, axes):
         x.setflags(write=False)
-    return revolute, O0, O1, O2, axes
+    return revolute, O0, O1, O2, axes, bool(revolute.all())
 
 
 def flange_pose_twist(robot, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Flange pose (4, 4) and twist [v; ω] (6,) at one state by numpy FK, T = base · Π_i
     (origin_i · motion_i(q_i)) · tool, and the geometric Jacobian's columns [z × (p − o); z]
     (revolute) or [z; 0] (prismatic): no CasADi graph involved."""
-    revolute, O0, O1, O2, axes = _cached(_FK_CACHE, robot.fingerprint,
-                                         lambda: _fk_constants(robot))  # fmt: skip
+    # every: revolute joints alone (no prismatic rows to pick)
+    revolute, O0, O1, O2, axes, every = _cached(_FK_CACHE, robot.fingerprint,
+                                                lambda: _fk_constants(robot))  # fmt: skip
     q = np.asarray(q, float)
-    k1 = np.where(revolute, np.sin(q), q)[:, None, None]
-    k2 = np.where(revolute, 1.0 - np.cos(q), 0.0)[:, None, None]
-    A = O0 + k1 * O1 + k2 * O2  # origin_i · motion_i(q_i), (dof, 4, 4)
+    k1 = (np.sin(q) if every else np.where(revolute, np.sin(q), q))[:, None, None]
+    k2 = (1.0 - np.cos(q) if every else np.where(revolute, 1.0 - np.cos(q), 0.0))[:, None, None]
+    A = k1 * O1
+    A += O0
+    A += k2 * O2  # origin_i · motion_i(q_i), (dof, 4, 4)
     Ts = np.empty_like(A)  # base · Π_{j ≤ i} A_j
     T = robot.base
     for i in range(robot.dof):
@@ -137,8 +141,9 @@ def flange_pose_twist(robot, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray,
     lin[:, 0] = z[:, 1] * r[:, 2] - z[:, 2] * r[:, 1]
     lin[:, 1] = z[:, 2] * r[:, 0] - z[:, 0] * r[:, 2]
     lin[:, 2] = z[:, 0] * r[:, 1] - z[:, 1] * r[:, 0]
-    lin = np.where(revolute[:, None], lin, z)
     qd = np.asarray(qd, float)
+    if not every:
+        lin = np.where(revolute[:, None], lin, z)
     return T, np.concatenate([qd @ lin, (qd * revolute) @ z])
 
 
