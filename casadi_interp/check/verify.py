@@ -20,7 +20,6 @@ if TYPE_CHECKING:
     from ..collision.checker import CollisionViolation
 
 
-
 @dataclass(frozen=True)
 class Violation:
     """The worst excess of one limit by one joint: value at time t against the limit."""
@@ -197,10 +196,9 @@ def limit_violations(robot, t: np.ndarray, D: np.ndarray, tau: np.ndarray | None
     if rows[:top] == list(range(top)):  # every derivative up to the checked one: in place
         np.max(D[:top], axis=2, out=vmax[:top])
         np.min(D[:top], axis=2, out=vmin[:top])
-    else:
-        ds = [qi for qi, d in enumerate(rows) if d >= 0]
-        vmax[ds], vmin[ds] = (D[[rows[qi] for qi in ds]].max(axis=2),
-                              D[[rows[qi] for qi in ds]].min(axis=2))  # fmt: skip
+    else:  # some derivative left out (no finite limit): their rows picked
+        ds, picked = zip(*[(qi, D[d]) for qi, d in enumerate(rows) if d >= 0])
+        vmax[list(ds)], vmin[list(ds)] = np.max(picked, axis=2), np.min(picked, axis=2)
     if rows[-1] == -1:
         assert tau is not None  # a torque row exists only where τ_max is finite
         np.max(tau, axis=1, out=vmax[-1])
