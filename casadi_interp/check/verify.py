@@ -20,7 +20,6 @@ if TYPE_CHECKING:
     from ..collision.checker import CollisionViolation
 
 
-
 @dataclass(frozen=True)
 class Violation:
     """The worst excess of one limit by one joint: value at time t against the limit."""
@@ -96,7 +95,8 @@ def _cached(cache: OrderedDict, key, make):
 
 
 def _fk_constants(robot) -> tuple:
-    """(revolute? (dof,), O0, O1, O2 (dof, 4, 4), axes (dof, 3)) with origin_i · motion_i(q) =
+    """(revolute? (dof,), O0, O1, O2 (dof, 4, 4), axes (dof, 3), all revolute?) with
+    origin_i · motion_i(q) =
     O0 + sin q · O1 + (1 − cos q) · O2 (Rodrigues, revolute) or O0 + q · O1 (prismatic)."""
     m = robot.dof
     O0, O1, O2 = (np.zeros((m, 4, 4)) for _ in range(3))
@@ -112,19 +112,22 @@ def _fk_constants(robot) -> tuple:
     axes = np.array([j.axis for j in robot.joints], float)
     for x in (revolute, O0, O1, O2, axes):
         x.setflags(write=False)
-    return revolute, O0, O1, O2, axes
+    return revolute, O0, O1, O2, axes, bool(revolute.all())
 
 
 def flange_pose_twist(robot, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Flange pose (4, 4) and twist [v; ω] (6,) at one state by numpy FK, T = base · Π_i
     (origin_i · motion_i(q_i)) · tool, and the geometric Jacobian's columns [z × (p − o); z]
     (revolute) or [z; 0] (prismatic): no CasADi graph involved."""
-    revolute, O0, O1, O2, axes = _cached(_FK_CACHE, robot.fingerprint,
-                                         lambda: _fk_constants(robot))  # fmt: skip
+    # every: revolute joints alone (no prismatic rows to pick)
+    revolute, O0, O1, O2, axes, every = _cached(_FK_CACHE, robot.fingerprint,
+                                                lambda: _fk_constants(robot))  # fmt: skip
     q = np.asarray(q, float)
-    k1 = np.where(revolute, np.sin(q), q)[:, None, None]
-    k2 = np.where(revolute, 1.0 - np.cos(q), 0.0)[:, None, None]
-    A = O0 + k1 * O1 + k2 * O2  # origin_i · motion_i(q_i), (dof, 4, 4)
+    k1 = (np.sin(q) if every else np.where(revolute, np.sin(q), q))[:, None, None]
+    k2 = (1.0 - np.cos(q) if every else np.where(revolute, 1.0 - np.cos(q), 0.0))[:, None, None]
+    A = k1 * O1
+    A += O0
+    A += k2 * O2  # origin_i · motion_i(q_i), (dof, 4, 4)
     Ts = np.empty_like(A)  # base · Π_{j ≤ i} A_j
     T = robot.base
     for i in range(robot.dof):
@@ -133,9 +136,13 @@ def flange_pose_twist(robot, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray,
     o = Ts[:, :3, 3]
     T = T @ robot.tool
     r = T[:3, 3] - o
-    cross = z[:, [1, 2, 0]] * r[:, [2, 0, 1]] - z[:, [2, 0, 1]] * r[:, [1, 2, 0]]
-    lin = np.where(revolute[:, None], cross, z)
+    lin = np.empty_like(z)  # z × r (revolute) or z (prismatic)
+    lin[:, 0] = z[:, 1] * r[:, 2] - z[:, 2] * r[:, 1]
+    lin[:, 1] = z[:, 2] * r[:, 0] - z[:, 0] * r[:, 2]
+    lin[:, 2] = z[:, 0] * r[:, 1] - z[:, 1] * r[:, 0]
     qd = np.asarray(qd, float)
+    if not every:
+        lin = np.where(revolute[:, None], lin, z)
     return T, np.concatenate([qd @ lin, (qd * revolute) @ z])
 
 
@@ -158,9 +165,15 @@ def _limit_rows(robot, order: int) -> tuple:
         mid = np.where(position, 0.5 * (lo + hi), 0.0)
         half = np.where(position, 0.5 * (hi - lo), hi)
     slack = (lo - LIMIT_RTOL * np.abs(lo) - LIMIT_ATOL, hi + LIMIT_RTOL * np.abs(hi) + LIMIT_ATOL)
-    for x in (lo, hi, mid, half, *slack):
+    # the ratios' centre and divisor where the half-width is finite (else 0 and 1: no inf − inf
+    # and no 0/0 to silence), the ratio 0 where it is not
+    finite = np.isfinite(half)
+    mid_f = np.where(finite, mid, 0.0)
+    half_f = np.where(finite & (half > 0), half, 1.0)
+    for x in (lo, hi, mid, half, *slack, finite, mid_f, half_f):
         x.setflags(write=False)
-    return [(name, d) for name, d, _, _ in keep], lo, hi, slack, mid, half
+    ratio = (mid_f, half_f, None if finite.all() else finite)
+    return [(name, d) for name, d, _, _ in keep], lo, hi, slack, ratio
 
 
 def limit_violations(robot, t: np.ndarray, D: np.ndarray, tau: np.ndarray | None
@@ -172,23 +185,30 @@ def limit_violations(robot, t: np.ndarray, D: np.ndarray, tau: np.ndarray | None
     (one max and one min over all samples of every derivative and of the torques), so only a
     row that breaks a limit is searched for its worst sample."""
     order = D.shape[0] - 1
-    names, lo, hi, (slack_lo, slack_hi), mid, half = _cached(
+    names, lo, hi, (slack_lo, slack_hi), (mid, half, finite) = _cached(
         _LIMIT_CACHE, (robot.fingerprint, order), lambda: _limit_rows(robot, order))
     if not names:
         return [], {}
     rows = [d for _, d in names]
-    dmax, dmin = D.max(axis=2), D.min(axis=2)  # (order+1, dof)
-    has_tau = rows[-1] == -1
-    if has_tau:
+    top = max(rows) + 1  # the derivatives checked (the control row n often is not)
+    ext = np.empty((2, len(rows), D.shape[1]))  # each quantity's max and min, (quantities, dof)
+    vmax, vmin = ext
+    if rows[:top] == list(range(top)):  # every derivative up to the checked one: in place
+        np.max(D[:top], axis=2, out=vmax[:top])
+        np.min(D[:top], axis=2, out=vmin[:top])
+    else:  # some derivative left out (no finite limit): their rows picked
+        ds, picked = zip(*[(qi, D[d]) for qi, d in enumerate(rows) if d >= 0])
+        vmax[list(ds)], vmin[list(ds)] = np.max(picked, axis=2), np.min(picked, axis=2)
+    if rows[-1] == -1:
         assert tau is not None  # a torque row exists only where τ_max is finite
-        tmax, tmin = tau.max(axis=1), tau.min(axis=1)
-    vmax = np.array([dmax[d] if d >= 0 else tmax for d in rows])  # (quantities, dof)
-    vmin = np.array([dmin[d] if d >= 0 else tmin for d in rows])
-    finite = np.isfinite(half)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        worst = np.where(finite, np.maximum(vmax - mid, mid - vmin), 0.0)
-        r = np.where(finite, worst / np.where(half > 0, half, 1.0), 0.0)
-    ratios = dict(zip((name for name, _ in names), r.max(axis=1).tolist()))
+        np.max(tau, axis=1, out=vmax[-1])
+        np.min(tau, axis=1, out=vmin[-1])
+    worst = vmax - mid
+    np.maximum(worst, mid - vmin, out=worst)
+    worst /= half
+    if finite is not None:
+        worst[~finite] = 0.0
+    ratios = dict(zip((name for name, _ in names), worst.max(axis=1).tolist()))
     out = []
     for qi, j in zip(*np.nonzero((vmax > slack_hi) | (vmin < slack_lo))):
         vals = D[rows[qi], j] if rows[qi] >= 0 or tau is None else tau[j]
@@ -246,8 +266,10 @@ def check(traj, robot, target, points_per_interval: int = 50, rate: float = 1000
     (:meth:`~casadi_interp.motion.trajectory.Trajectory.dense_samples`), the torques by the batched
     spatial RNEA (:func:`~casadi_interp.robot.rnea.inverse_dynamics_cols`), the limits from
     each joint's extremes."""
-    t, D = traj.dense_samples(points_per_interval, rate)  # (order+1, dof, N)
     n = traj.order
+    # (top+1, dof, N): q … the jerk (the checked derivatives; the control row of an order-4
+    # chain is not)
+    t, D = traj.dense_samples(points_per_interval, rate, top=min(n, 3))
     qdd = D[2] if n >= 2 else np.zeros_like(D[0])
     names = _cached(_LIMIT_CACHE, (robot.fingerprint, n), lambda: _limit_rows(robot, n))[0]
     torque = any(d == -1 for _, d in names)  # no finite τ_max: no torques to compute
