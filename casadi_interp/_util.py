@@ -10,6 +10,7 @@ import sys
 import tempfile
 import threading
 import warnings
+from collections import OrderedDict
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -26,7 +27,7 @@ try:  # Python >= 3.11
 except ModuleNotFoundError:  # pragma: no cover
     import tomli as tomllib  # type: ignore[no-redef]
 
-__all__ = ["as_array", "as_number", "atomic_write", "check_angles", "check_position",
+__all__ = ["as_array", "as_number", "atomic_write", "check_angles", "check_position", "evict_lru",
            "finite_vec3", "read_limited", "read_toml", "readonly", "units_checked", "units_hint",
            "warn_units", "warn_user"]
 
@@ -101,6 +102,16 @@ def read_toml(path: str | Path, what: str = "problem file",
         raise error(
             f"{what} {str(p)!r}: TOML syntax error at line {line}, column {col}: {msg}"
         ) from e
+
+
+def evict_lru(cache: OrderedDict, size: int) -> None:
+    """Drop the least recently used entries of ``cache`` beyond ``size`` (a race between
+    threads can only empty it sooner, never fail)."""
+    while len(cache) > size:
+        try:
+            cache.popitem(last=False)
+        except KeyError:  # emptied by another thread meanwhile
+            break
 
 
 def readonly(a: Any) -> np.ndarray:

@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .._util import evict_lru
 from ..robot import rnea
 from ..task.goal import goal_errors
 from ..task.target import JointTarget
@@ -81,11 +82,7 @@ def _cached(cache: OrderedDict, key, make):
     hit = cache.get(key)
     if hit is None:
         hit = cache[key] = make()
-        while len(cache) > _CACHE_SIZE:
-            try:
-                cache.popitem(last=False)
-            except KeyError:  # emptied by another thread meanwhile
-                break
+        evict_lru(cache, _CACHE_SIZE)
     else:
         try:
             cache.move_to_end(key)

@@ -8,6 +8,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .._util import evict_lru
 from ..errors import InputError
 from ..robot.frames import link_transforms_cols
 from ..robot.model import Robot
@@ -72,8 +73,7 @@ def _layout(model: CollisionModel) -> _Layout:
     out = _Layout(owner, r, ends, pairs, i1, i2, ids, first, (r[i1] + r[i2])[:, None], plus,
                   minus, default_floor(model), {})  # fmt: skip
     _LAYOUTS[id(model)] = (model, out)
-    while len(_LAYOUTS) > 32:
-        _LAYOUTS.popitem(last=False)
+    evict_lru(_LAYOUTS, 32)
     return out
 
 

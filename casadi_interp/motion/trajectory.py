@@ -11,6 +11,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from .._util import evict_lru
 from ..errors import InputError
 from . import dense
 from .integrator import as_finite_matrix, check_dt
@@ -33,8 +34,7 @@ def _mapped(function: ca.Function, count: int) -> ca.Function:
         return hit[1]
     mapped = function.map(count)
     _MAP_CACHE[key] = (function, mapped)
-    while len(_MAP_CACHE) > _MAP_CACHE_SIZE:
-        _MAP_CACHE.popitem(last=False)
+    evict_lru(_MAP_CACHE, _MAP_CACHE_SIZE)
     return mapped
 
 

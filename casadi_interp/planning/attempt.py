@@ -13,7 +13,7 @@ from enum import Enum
 
 import numpy as np
 
-from .._util import GRAPH_LOCK
+from .._util import GRAPH_LOCK, evict_lru
 from ..check import verify
 from ..errors import CodegenError
 from ..motion.trajectory import Trajectory
@@ -87,8 +87,7 @@ def build(robot: Robot, spec: ProblemSpec, solver: str, *, verbose: bool = False
     built = Built(problem, backend, time.perf_counter() - t0)
     with _LOCK:
         _BUILT[key] = built
-        while len(_BUILT) > _BUILT_MAX:
-            _BUILT.popitem(last=False)
+        evict_lru(_BUILT, _BUILT_MAX)
     return built
 
 

@@ -24,6 +24,8 @@ from collections import OrderedDict
 
 import numpy as np
 
+from .._util import evict_lru
+
 __all__ = ["inverse_dynamics", "inverse_dynamics_cols"]
 
 # Spatial vectors are (6, …) arrays in the row order (ωz, ωx, vx, ωy, vy, vz): a rotation about
@@ -122,11 +124,7 @@ def _constants(robot) -> tuple:
     rows.setflags(write=False)
     out = (tuple(fused), (rows, turned))
     _CACHE[key] = out
-    while len(_CACHE) > _CACHE_SIZE:
-        try:
-            _CACHE.popitem(last=False)
-        except KeyError:  # emptied by another thread meanwhile
-            break
+    evict_lru(_CACHE, _CACHE_SIZE)
     return out
 
 
@@ -155,11 +153,7 @@ def inverse_dynamics_cols(robot, q, qd, qdd) -> np.ndarray:
     pool = _BUFFERS.get(key)
     if pool is None:
         pool = _BUFFERS[key] = []
-        while len(_BUFFERS) > _BUFFER_KEYS:
-            try:
-                _BUFFERS.popitem(last=False)
-            except KeyError:  # emptied by another thread meanwhile
-                break
+        evict_lru(_BUFFERS, _BUFFER_KEYS)
     try:
         bufs = pool.pop()
     except IndexError:  # none spare: this call's own

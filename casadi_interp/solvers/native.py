@@ -30,6 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._util import evict_lru
 from ..compiled.build import GENERATOR
 from ..compiled.cache import cache_dir, cache_location, file_sha256, stats, verified_entry
 from ..compiled.compiler import CFLAGS, compiler, compiler_version
@@ -90,8 +91,7 @@ def compiled_planner(robot, spec: ProblemSpec) -> CompiledPlanner | None:
             unavailable(e)
             planner = None
         _LOADED[key] = planner
-        while len(_LOADED) > MAX_LOADED:
-            _LOADED.popitem(last=False)
+        evict_lru(_LOADED, MAX_LOADED)
         return planner
 
 
