@@ -16,7 +16,7 @@ from casadi_interp.solvers.cplan import planner_sources
 
 NAMES = ("TARGET_TOL", "LIMIT_RTOL", "LIMIT_ATOL", "START_TOL", "KNOT_TOL", "ROTATION_TOL")
 #: stage 1's and the steered seed's numbers (nlp.rules), which the C planner shares too
-RULES = ("STAGE1_SOLVED", "STAGE1_STALLED", "STEER_REG")
+RULES = ("STAGE1_STALLED", "STEER_REG")
 
 
 def test_the_generated_c_planner_defines_every_tolerance_from_this_module(irb120):

@@ -101,7 +101,8 @@ class Seeders:
 
     def _perturbed(self, built: Built, p: np.ndarray, trials: int = 3,
                    scale: float = 0.3) -> SolveReport:  # fmt: skip
-        """Solve from seeded random guesses until the paper's loss is ~0; the best is kept."""
+        """Solve from seeded random guesses until one ends with the paper's loss at most
+        :data:`~casadi_interp.nlp.rules.STAGE1_STALLED`; the best is kept."""
         best: tuple[float, SolveReport] | None = None
         iters, spent = 0, 0.0
         for trial in range(trials):
@@ -110,7 +111,7 @@ class Seeders:
             loss = loss_of(built, rep.x, p)
             if best is None or loss < best[0]:
                 best = (loss, rep)
-            if loss < rules.STAGE1_SOLVED:
+            if loss <= rules.STAGE1_STALLED:  # solved, or near enough (rules.STAGE1_STALLED)
                 break
         if best is None:  # pragma: no cover - trials >= 1
             raise ValueError("trials must be >= 1")

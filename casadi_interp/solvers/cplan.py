@@ -146,7 +146,7 @@ def _options(bes) -> list[str]:
     for name in ("TARGET_TOL", "LIMIT_RTOL", "LIMIT_ATOL", "START_TOL", "KNOT_TOL",
                  "ROTATION_TOL"):  # what the check and the input checks accept
         out.append(f"#define {name} {_c(getattr(tolerances, name))}")
-    for name in ("STAGE1_SOLVED", "STAGE1_STALLED", "STEER_REG"):  # stage 1's and the seed's
+    for name in ("STAGE1_STALLED", "STEER_REG"):  # stage 1's and the seed's
         out.append(f"#define {name} {_c(getattr(rules, name))}")
     out.append(f"#define GN_REG {_c(sqp.GN_REG)}")
     if o1.max_elastic or o2.max_elastic:
