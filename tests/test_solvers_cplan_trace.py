@@ -54,8 +54,8 @@ TIE = 1e-10
 #: bound starts the search at 1 / (the bound's ratio), which carries the step's own rounding
 #: (its ∞-norm agrees to ~1e-9 between the QP solvers, above): then to this, relative
 ALPHA_RTOL = 1e-8
-#: a stage-1 trial whose objective is at most this in both has solved eq. (12) (STAGE1_SOLVED
-#: is 1e-12): there the ℓ1 merit's μ·Σ viol of rows broken at rounding level (4e-16) outweighs
+#: a stage-1 trial whose objective is at most this in both has solved eq. (12) (the paper's
+#: loss is 6e-12): there the ℓ1 merit's μ·Σ viol of rows broken at rounding level (4e-16) outweighs
 #: f, and whether a step passes the Armijo test is rounding (random target 115, trial 0,
 #: iteration 12: f 1.4e-17 in both, α 0.5 in Python, 1 in C): its iterate is compared, what
 #: follows is not

@@ -26,16 +26,14 @@ import numpy as np
 
 #: stage 1 (eq. 12 at the knots): this many seeded perturbed guesses, each
 #: STAGE1_SCALE · N(0, 1) per control (:func:`perturbed_guess`), until one ends with a loss
-#: at most STAGE1_STALLED (STAGE1_SOLVED: solved, the paper reports 6.27e-12; up to
-#: STAGE1_STALLED: near enough that stage 2 starts from it, and the next guesses mostly land
-#: on the same branch — of 21 trial-0 ends in (1e-12, 1e-4] on UR5/Panda/IRB-120 targets a
-#: later trial solved 2 —, so they are not run: 70 plans per robot, SQP iterations UR5
-#: 1744 -> 1550, Panda 2134 -> 1980, IRB-120 2336 -> 1397, every plan still made); a best
-#: loss above STAGE1_STALLED is a local minimum whose end state is no goal. The generated C
-#: planner is written with the same.
+#: at most STAGE1_STALLED: solved (the paper reports 6.27e-12), or near enough that stage 2
+#: starts from it, where the next guesses mostly land on the same branch (of 21 trial-0
+#: ends in (1e-12, 1e-4] on UR5/Panda/IRB-120 targets a later trial solved 2), so they are
+#: not run (70 plans per robot: SQP iterations UR5 1744 -> 1550, Panda 2134 -> 1980,
+#: IRB-120 2336 -> 1397, every plan still made). A best loss above STAGE1_STALLED is a local
+#: minimum whose end state is no goal. The generated C planner is written with the same.
 STAGE1_TRIALS = 3
 STAGE1_SCALE = 0.1
-STAGE1_SOLVED = 1e-12
 STAGE1_STALLED = 1e-4
 #: stage 1's step bound: no Gauss–Newton step moves a revolute joint's position at T by more
 #: than STAGE1_STEP [rad] (a prismatic joint's by STAGE1_STEP / 2π of its range): the step's

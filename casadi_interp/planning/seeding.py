@@ -68,7 +68,7 @@ class Seeders:
         pspec = stage1_spec(s)  # the goals' residuals, limits at the knots; no workspace rows
         target, duration, start = case.target, case.T, case.X0
         # the dense SQP: Gauss–Newton on the residual with an ℓ1-merit line search (31/31
-        # random and Table IV targets reached loss < STAGE1_SOLVED, where CasADi's sqpmethod stalled
+        # random and Table IV targets reached loss < 1e-12, where CasADi's sqpmethod stalled
         # on 1 of 20: benchmarks/bench_sqp.py)
         built = self._build(pspec, solver)
         X0 = np.asarray(start, float)
