@@ -25,41 +25,16 @@ def _last(x: np.ndarray) -> np.ndarray:
     return x.transpose(1, 2, 0)
 
 
-def _point_segment(p, a, d, dd) -> np.ndarray:
-    """|p − closest point of the segment a → a + d| of (3, M) points, dd = d·d (a point where
-    dd = 0): :func:`~.distance.point_segment_distance` coordinates first."""
-    t = np.zeros_like(dd)
-    np.divide(_dot(p - a, d), dd, out=t, where=dd > 0)
-    np.clip(t, 0.0, 1.0, out=t)
-    return _norm(p - (a + t * d))
-
-
 def segment_distances_robust(a1, b1, a2, b2) -> np.ndarray:
     """(M,) segment–segment distances of (3, M) end points by the five candidates of
     :func:`~.distance.segment_segment_distance` (the interior stationary point where it lies
     inside, and four exact point–segment distances), coordinates first: robust for parallel
-    and zero-length segments, without its per-call overhead on a few pairs."""
+    and zero-length segments, without its per-call overhead on a few pairs (the
+    near-parallel fallback of :func:`segment_distances`)."""
     d1, d2, r = b1 - a1, b2 - a2, a1 - a2
-    A, E, B = _dot(d1, d1), _dot(d2, d2), _dot(d1, d2)
-    C, F = _dot(d1, r), _dot(d2, r)
-    den = A * E - B * B
-    ok = den > 1e-14 * np.maximum(A * E, 1e-300)
-    s, t = np.zeros_like(den), np.zeros_like(den)
-    np.divide(B * F - C * E, den, out=s, where=ok)
-    np.divide(A * F - B * C, den, out=t, where=ok)
-    inside = ok & (s > 0) & (s < 1) & (t > 0) & (t < 1)
-    out = np.full_like(den, np.inf)
-    if np.any(inside):
-        s, t = np.where(inside, s, 0.0), np.where(inside, t, 0.0)
-        np.copyto(out, _norm(r + s * d1 - t * d2), where=inside)
-    # the four ends against the other segment, in one pass over (3, 4M)
-    M = den.shape[0]
-    edges = _point_segment(np.concatenate((a1, b1, a2, b2), axis=1),
-                           np.concatenate((a2, a2, a1, a1), axis=1),
-                           np.concatenate((d2, d2, d1, d1), axis=1),
-                           np.concatenate((E, E, A, A)))  # fmt: skip
-    np.minimum(out, edges.reshape(4, M).min(axis=0), out=out)
-    return out
+    G = np.stack((_dot(d1, d1), _dot(d2, d2), _dot(d1, d2), _dot(d1, r), _dot(d2, r)))
+    ends = np.concatenate((a1, b1, a2, b2), axis=1) - np.concatenate((a2, a2, a1, a1), axis=1)
+    return _robust_differences(d1, d2, r, G, ends)
 
 
 def segment_distances(a1, b1, a2, b2) -> np.ndarray:
@@ -134,10 +109,10 @@ def _unit(x: np.ndarray) -> None:
     np.minimum(x, 1.0, out=x)
 
 
-def _robust_differences(d1, d2, r, G) -> np.ndarray:
+def _robust_differences(d1, d2, r, G, ends=None) -> np.ndarray:
     """:func:`segment_distances_robust` of (3, M) differences d1 = b1 − a1, d2 = b2 − a2,
-    r = a1 − a2 and their dot products G = (A, E, B, C, F) (5, M): the end points' offsets
-    from the other segment's start as r, r + d1, −r, d2 − r."""
+    r = a1 − a2 and their dot products G = (A, E, B, C, F) (5, M); ``ends`` (3, 4M): the end
+    points a1, b1, a2, b2 less the other segment's start (default r, r + d1, −r, d2 − r)."""
     A, E, B, C, F = G
     AE = A * E
     den = AE - B * B
@@ -152,7 +127,7 @@ def _robust_differences(d1, d2, r, G) -> np.ndarray:
         np.copyto(out, _norm(r + s * d1 - t * d2), where=inside)
     # the four ends against the other segment, in one pass over (3, 4M)
     M = den.shape[0]
-    pa = np.concatenate((r, r + d1, -r, d2 - r), axis=1)
+    pa = np.concatenate((r, r + d1, -r, d2 - r), axis=1) if ends is None else ends
     d = np.concatenate((d2, d2, d1, d1), axis=1)
     dd = np.concatenate((E, E, A, A))
     u = np.zeros_like(dd)
