@@ -133,8 +133,8 @@ class GoalSpec:
         Euler angles, each difference taken modulo 2π to (−π, π] as atan2(sin, cos): the
         residual every engine's Gauss–Newton sees is the loss the planner judges; raw, a
         difference near ±2π sent it a turn the long way, into the velocity limits: 7 of 30
-        tight Panda plans were won by the IK fallback, none now); otherwise the equality rows
-        (tolerances taken as exact)."""
+        tight Panda plans were won by the IK fallback, none with this and the step bound
+        rules.STAGE1_STEP); otherwise the equality rows (tolerances taken as exact)."""
         if self.is_full:
             T, tw = robot.symbolic.fk_twist(q, qd)
             Rt = ca.reshape(gp[_R], 3, 3).T
