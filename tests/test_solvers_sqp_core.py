@@ -79,3 +79,30 @@ def test_a_stop_found_with_the_projected_curvature_is_confirmed_by_a_newton_step
     asked.clear()
     res = sqp_core.solve(evaluate, x_star, lo, hi, sqp_core.Options(curvature=True))
     assert res.solved and asked == [False]  # newton_feas = 0: no Newton confirmation
+
+
+def test_a_crawl_near_enough_stops_at_f_stall_near_and_only_there():
+    """f = x⁴ with a Hessian 10× its own: each step takes x by (1 − 1/30), so f falls ~35 %
+    over 3 steps — past f_stall (1 %), within f_stall_near (100 %). Once f <= near_f the crawl
+    stops (converged, "stalled"), at the first iterate there that has 3 before it; above near_f,
+    or with f_stall_near off, it runs to max_iter."""
+
+    def evaluate(x, jac=True, lam=None, exact=False):
+        f = float(x[0] ** 4)
+        H = np.array([[120.0 * x[0] ** 2 + 1e-300]])
+        return f, np.array([4.0 * x[0] ** 3]), H, np.zeros(0), np.zeros((0, 1)), f
+
+    lo = hi = np.zeros(0)
+    o = dict(max_iter=200, f_stall=0.01, tol_step=0.0)
+    off = sqp_core.solve(evaluate, np.array([1.0]), lo, hi, sqp_core.Options(**o))
+    assert off.status == "max_iter"
+    near = sqp_core.solve(evaluate, np.array([1.0]), lo, hi,
+                          sqp_core.Options(**o, f_stall_near=1.0, near_f=1e-2))  # fmt: skip
+    assert near.solved and "stalled" in near.message
+    f = np.array(near.objective_history)
+    assert f[-1] <= 1e-2 < f[-5]  # stopped within 3 steps of crossing near_f
+    assert f[-4] - f[-1] <= 1.0 * f[-1] and all(f[i - 3] - f[i] > 0.01 * f[i]
+                                                 for i in range(3, len(f)))  # fmt: skip
+    high = sqp_core.solve(evaluate, np.array([1.0]), lo, hi,
+                          sqp_core.Options(**o, f_stall_near=1.0, near_f=1e-30))  # fmt: skip
+    assert high.status == "max_iter"

@@ -33,6 +33,9 @@ from .sqp_objective import SmoothnessObjective
 GN_REG = 1e-8
 #: the "paper" problem's stall rule (``sqp_core.Options.f_stall``; the C planner reads it)
 PAPER_F_STALL = 0.01
+#: and once its loss is at most rules.STAGE1_STALLED (near enough to seed stage 2), a trial that
+#: fell by less than this fraction over 3 iterations stops too (``Options.f_stall_near``)
+PAPER_F_STALL_NEAR = 1.0
 
 
 class SqpBackend:
@@ -77,6 +80,7 @@ class SqpBackend:
             # 236 of 250 failed trials end earlier, 3,155 of their 6,712 iterations saved; none
             # of 323 trials that reached loss < 1e-12 ever fell by less than 1.7 % over 3)
             self.opts.f_stall = PAPER_F_STALL
+            self.opts.f_stall_near, self.opts.near_f = PAPER_F_STALL_NEAR, rules.STAGE1_STALLED
             self.opts.step_max = rules.stage1_step(robot)
         n_obs = getattr(problem, "n_obstacle", 0)
         self.function = SqpFunction(robot, s, self.goals, self.collision, self.paths, n_obs,

@@ -52,6 +52,10 @@ class Options:
     #: over the last ``stall_window`` iterations (0 = off): the free-time SQP's crawl on a
     #: degenerate vertex, a stage-1 trial stalled at a local minimum of eq. (12)
     f_stall: float = 0.0
+    #: and the same with this larger fraction once f <= ``near_f`` (0 = off): near enough to
+    #: the goal a linear crawl is not worth its iterations (stage 1, whose end only seeds)
+    f_stall_near: float = 0.0
+    near_f: float = 0.0
     stall_feas: float = 1e-8
     stall_window: int = 3
     #: give up (status "elastic_limit") after this many elastic steps (0 = never): a check that
@@ -271,7 +275,8 @@ def solve(evaluate, x0, lo, hi, opts: Options | None = None,
         record()
         w = o.stall_window
         if (o.f_stall and len(objectives) > w and violations[-1] <= o.stall_feas
-                and objectives[-1 - w] - f <= o.f_stall * abs(f)):  # fmt: skip
+                and objectives[-1 - w] - f <= (o.f_stall_near if f <= o.near_f
+                                               else o.f_stall) * abs(f)):  # fmt: skip
             status, message = "converged", "objective stalled (feasible)"
             break
     solved = status == "converged"
