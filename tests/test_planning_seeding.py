@@ -92,3 +92,30 @@ def test_a_moving_start_is_seeded_at_the_turn_its_velocity_carries_it_to():
     assert np.all((S[:, 0] >= lim.q_min - 1e-9) & (S[:, 0] <= lim.q_max + 1e-9))
     qT = res.trajectory.sample(np.array([T]))[0][0]
     np.testing.assert_allclose(robot.fk(qT), target.pose, atol=1e-7)
+
+
+def test_a_moving_start_adds_stage_1s_end_at_the_turn_ahead_as_a_second_guess(planner):
+    """IRB-120, joint 6 (±400°) moving at 3 rad/s towards +: stage 1's end at its nearest turn
+    to the start comes first (at rest the only guess), the same end a whole turn ahead —
+    nearest q₀ + q̇₀·T/2 — second; both steer to the target's pose (plain-numpy FK). The
+    plan takes the first (it is within the limits) and ends within π of the start."""
+    robot = planner.robot
+    X0 = np.zeros((4, 6))
+    X0[1, 5] = 3.0
+    q = np.array([0.3, 0.2, -0.3, 0.4, 0.6, -1.0])
+    tw = robot.twist(q, np.r_[0.0, 0.0, 0.0, 0.0, 0.0, 0.6])
+    target = ci.Target.from_pose(robot.fk(q), tw[:3], tw[3:])
+    case = Case(X0, target, T, planner.spec)
+    guesses, _, rec, why = planner._paper_seed(case, None)
+    assert why == "" and rec.success and len(guesses) == 2
+    k = planner.spec.intervals
+    ends = [Trajectory(T, X0, g.reshape(k, 6)).knots[-1][0] for g in guesses]
+    for e in ends:
+        np.testing.assert_allclose(numpy_fk(e), target.pose, atol=1e-5)
+    assert abs(ends[0][5] - X0[0, 5]) <= np.pi  # the turn nearest the start
+    assert abs(ends[1][5] - (X0[0, 5] + 0.5 * T * X0[1, 5])) <= np.pi  # the turn ahead
+    np.testing.assert_allclose(ends[1][5] - ends[0][5], 2 * np.pi, atol=1e-6)
+    rest = Case(np.zeros((4, 6)), target, T, planner.spec)
+    assert len(planner._paper_seed(rest, None)[0]) == 1
+    res = planner.plan(target, T, start=X0)
+    assert res.success and abs(res.trajectory.state(T)[0][5] - X0[0, 5]) <= np.pi

@@ -33,7 +33,10 @@ class Seeders:
     def _paper_seed(self, case: Case, best: Candidate | None):
         """Stage 1 of the IK-free seed: solve eq. (12) at the knots (the paper's method) and
         keep its end state (q_T, q̇_T), each joint at its nearest turn to the start, as the
-        joint-space goal of a minimum-jerk initial guess. Computed once per plan call."""
+        joint-space goal of a minimum-jerk initial guess; from a moving start whose velocity
+        carries a joint nearer another turn (:func:`turn_reference`), the guess to that turn
+        follows (the IK seeds' reference: the turn behind needs a reversal the limits may
+        forbid). Computed once per plan call."""
         if case.stage1 is not None:
             guesses, _, _, why = case.stage1
             return guesses, 0.0, None, why
@@ -49,8 +52,13 @@ class Seeders:
         if stalled:  # eq. (12) stalled in a local minimum: its end state is no goal
             case.stage1 = ([], 0.0, stage1, f"stage 1 stalled at loss {loss:.2e}")
         else:
-            x0 = seed.steer_controls(s.order, s.intervals, case.X0, end, case.T).ravel()
-            case.stage1 = ([x0], 0.0, stage1, "")
+            guesses = [seed.steer_controls(s.order, s.intervals, case.X0, end, case.T).ravel()]
+            ahead = end.copy()
+            ahead[0] = nearest_turn(self.robot, end[0], turn_reference(case.X0, case.T))
+            if np.any(ahead[0] != end[0]):
+                guesses.append(seed.steer_controls(s.order, s.intervals, case.X0, ahead,
+                                                   case.T).ravel())  # fmt: skip
+            case.stage1 = (guesses, 0.0, stage1, "")
         guesses, _, rec, why = case.stage1
         return guesses, build_time, rec, why
 
@@ -92,8 +100,7 @@ class Seeders:
         forbid (3 of 21 tight UR5 moving-start problems of benchmarks/tight_targets.py failed
         on every engine with q₀ as the reference; at rest the two are the same)."""
         robot, X0 = self.robot, case.X0
-        ref = X0[0] + (0.5 * case.T * X0[1] if X0.shape[0] >= 2 else 0.0)
-        sols = ik_solutions(robot, case.target, rng(7), q_ref=ref)
+        sols = ik_solutions(robot, case.target, rng(7), q_ref=turn_reference(X0, case.T))
         if not sols:
             return [], 0.0, None, "no IK solution within limits"
         # the closest IK branches, one NLP each until success
@@ -116,6 +123,13 @@ class Seeders:
         if best is None:  # pragma: no cover - trials >= 1
             raise ValueError("trials must be >= 1")
         return with_report(best[1], iterations=iters, solve_time=spent)
+
+
+def turn_reference(X0: np.ndarray, duration: float) -> np.ndarray:
+    """Where the start's own velocity carries each joint by T/2, q₀ + q̇₀·T/2: the reference
+    of the whole turn a seed ends at (stage 1's second guess, the IK branches). From a moving
+    start the turn ahead is often the reachable one; at rest it is q₀."""
+    return X0[0] + (0.5 * duration * X0[1] if X0.shape[0] >= 2 else 0.0)
 
 
 def branch_guess(robot, case: Case, q_star: np.ndarray) -> np.ndarray:
