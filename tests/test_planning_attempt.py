@@ -87,3 +87,18 @@ def test_with_report_replaces_fields_and_leaves_the_original():
     assert (rep.status, rep.solved) == ("converged", True)
     with pytest.raises(dataclasses.FrozenInstanceError):
         new.status = "x"
+
+
+def test_a_case_knows_which_solves_it_ran_to_rounding():
+    """Case.seen: the same spec and solver from the same guess to 1e-9 relative (a re-plan that
+    would repeat a lost solve is skipped); another guess, solver or spec is not the same."""
+    spec, other = ProblemSpec(4, 6), ProblemSpec(4, 7)
+    case = attempt.Case(np.zeros((4, 6)), ci.paper_target(), 2.0, spec)
+    x0 = np.linspace(-3.0, 3.0, 36)
+    assert not case.seen(spec, "sqp", x0)
+    case.solved.append((spec, "sqp", x0))
+    assert case.seen(spec, "sqp", x0 + 3e-9)  # 1e-9 · (1 + 3)
+    assert not case.seen(spec, "sqp", x0 + 5e-9)
+    assert not case.seen(spec, "ipopt", x0)
+    assert not case.seen(other, "sqp", x0)
+    assert not case.seen(spec, "sqp", x0[:30])

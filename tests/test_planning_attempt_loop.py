@@ -144,7 +144,7 @@ def test_a_budgeted_attempt_stops_trying_guesses_once_it_is_spent(monkeypatch, b
     guess runs; a named engine's attempt (spend_once False) caps each solve and tries every
     guess, and its message says what the budget cut (here: nothing of the guesses)."""
     monkeypatch.setattr(attempt_loop, "candidate", _fake_candidate)
-    case = SimpleNamespace(spec=SPEC, params=lambda built: np.zeros(1))
+    case = SimpleNamespace(spec=SPEC, params=lambda built: np.zeros(1), solved=[])
     loop = Timed()
     att = Attempt("reach/ik-seeded/ipopt", SPEC, Seed.IK, "ipopt", budget, spend_once)
     cand = loop._run(att, case, [np.zeros(1)] * 4)

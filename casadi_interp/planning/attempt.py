@@ -8,7 +8,7 @@ import dataclasses
 import threading
 import time
 from collections import OrderedDict
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from enum import Enum
 
 import numpy as np
@@ -152,6 +152,16 @@ class Case:
     collision: CollisionSpec | None = None
     paths: PathSpec | None = None
     stage1: tuple | None = None  # (guesses, build time, record, why): computed once per call
+    #: (spec, solver, guess) of every solve run for this call (a re-plan skips a repeat)
+    solved: list = field(default_factory=list)
+
+    def seen(self, spec: ProblemSpec, solver: str, x0: np.ndarray) -> bool:
+        """Whether ``solver`` already solved ``spec`` for this call from ``x0`` to rounding
+        (1e-9 relative: the untwisting re-plan's guess is stage 1's to ~1e-11 when the turn it
+        goes back to is the one stage 1's first guess already lost on)."""
+        tol = 1e-9 * (1.0 + float(np.abs(x0).max(initial=0.0)))
+        return any(so == solver and g.shape == x0.shape and float(np.abs(g - x0).max()) <= tol
+                   and sp == spec for sp, so, g in self.solved)  # fmt: skip
 
     def check(self, traj: Trajectory, robot: Robot) -> verify.Check:
         return verify.check(traj, robot, self.target, via=self.via, collision=self.collision,

@@ -80,6 +80,8 @@ class AttemptLoop(Seeders):
                                           max_elastic=attempt.probe[1])  # type: ignore[call-arg]
             else:
                 rep = built.backend.solve(x0, p)
+            if x0 is not None:
+                case.solved.append((attempt.spec, attempt.solver, x0))
             iters, spent = iters + rep.iterations, spent + rep.solve_time
             tried += 1
             capped += rep.status == CPU_BUDGET_STATUS
@@ -112,6 +114,8 @@ class AttemptLoop(Seeders):
         x0 = seed.steer_controls(s.order, s.intervals, case.X0, goal, case.T).ravel()
         # the re-plan runs in Python: a C plan's (codegen=True) on the same SQP
         solver = SQP if best.attempt.solver == C else best.attempt.solver
+        if case.seen(s, solver, x0):  # that very solve already ran for this call, and lost
+            return None
         att = dataclasses.replace(best.attempt, name=best.attempt.name + "/nearest-turn",
                                   spec=s, solver=solver)  # fmt: skip
         cand = self._run(att, case, [x0])
