@@ -323,7 +323,7 @@ def timed_calls(robot, traj, target, chk) -> dict:
     return {"old check": lambda: old_check(traj, robot, target),
             "check": lambda: verify.check(traj, robot, target),
             "old report": lambda: old_report(robot, traj),
-            "report": lambda: outcome.clearance_report(robot, traj, chk)}  # fmt: skip
+            "report": lambda: outcome.clearance_report(robot, traj, chk.clearance)}  # fmt: skip
 
 
 def cpu_model() -> str:
@@ -367,7 +367,7 @@ def main(argv=None) -> int:
         diff = same_decisions(new, old)
         if diff:
             raise SystemExit(f"{name}: the new check decides otherwise: {diff}")
-        rep_new = outcome.clearance_report(robot, traj, new)
+        rep_new = outcome.clearance_report(robot, traj, new.clearance)
         rep_old = old_report(robot, traj)
         if rep_new.keys() != rep_old.keys() or any(
                 abs(rep_new[k] - rep_old[k]) > 1e-12 for k in rep_new):  # fmt: skip

@@ -40,6 +40,7 @@ def assert_same(a, b):
         assert x.status == y.status
         assert x.controls.tobytes() == y.controls.tobytes()  # bit for bit
         assert x.trajectory.start.tobytes() == y.trajectory.start.tobytes()
+        assert dict(x.clearance) == dict(y.clearance)  # a worker's unread report made here
 
 
 @pytest.fixture(scope="module")
@@ -82,6 +83,21 @@ def test_process_pool_equals_serial_bit_for_bit_in_input_order(robot, reference)
     got = ci.plan_many(robot, targets, workers=2, chunksize=1, progress=False)
     assert_same(got, ref)
     assert [r.target for r in got] == targets  # the caller's own objects, in input order
+
+
+def test_a_pool_sends_no_clearance_report_and_the_caller_makes_the_same_one(robot):
+    """A worker leaves the clearance report unread (it costs about what the dense check
+    does): the caller's result makes it on first read, from the trajectory and the dense
+    check's exact distances the worker sent — equal to serial's, the obstacle's included."""
+    targets = irb120_targets(2, seed=3)
+    ws = {"obstacles": [ci.Sphere(center=[0.45, -0.35, 0.45], radius=0.05)]}
+    planner = ci.Planner(robot)
+    ref = [planner.plan(t, 2.0, raise_on_failure=False, **ws) for t in targets]
+    got = ci.plan_many(robot, targets, workers=2, chunksize=1, progress=False, **ws)
+    assert all(r.clearance.pending for r in got)
+    assert_same(got, ref)
+    assert all(r.success and "floor" in r.clearance and "obstacle 0" in r.clearance
+               for r in got)  # fmt: skip
 
 
 def test_plan_many_with_a_planner_serial_with_per_target_dicts(robot, reference):

@@ -35,16 +35,16 @@ def test_the_clearance_report_is_made_when_first_read_and_equals_the_eager_one(m
     calls = []
     eager = outcome.clearance_report
 
-    def counted(robot, traj, chk):
+    def counted(robot, traj, exact):
         calls.append(1)
-        return eager(robot, traj, chk)
+        return eager(robot, traj, exact)
 
     monkeypatch.setattr(outcome, "clearance_report", counted)
     robot = ci.load_robot("irb120")
     res = ci.plan(robot, ci.paper_target(), 2.0)
     assert calls == []  # planning did not make it
     chk = verify.check(res.trajectory, robot, ci.paper_target())
-    ref = eager(robot, res.trajectory, chk)
+    ref = eager(robot, res.trajectory, chk.clearance)
     assert "floor" in ref and any(k.startswith("self ") for k in ref)
     assert dict(res.clearance) == ref and res.clearance == ref
     assert res.clearance["floor"] < 0 and calls == [1]

@@ -13,6 +13,7 @@ from casadi_interp.errors import InputError
 from casadi_interp.results.serialize import (
     SCHEMA,
     read_result_file,
+    result_to_dict,
     robot_from_dict,
     robot_to_dict,
 )
@@ -85,3 +86,17 @@ def test_a_file_that_is_no_result_is_refused_with_its_name(tmp_path):
         ci.load_result(tmp_path / "broken.json")
     with pytest.raises(InputError, match="missing.json.*cannot read"):
         ci.load_result(tmp_path / "missing.json")
+
+
+def test_a_wire_dict_leaves_an_unread_clearance_report_unread():
+    """result_to_dict(wire=True), a batch worker's answer: no robot; a clearance report nobody
+    read goes as its recipe (the dense check's exact distances), unread; once read, as itself."""
+    robot = ci.load_robot("irb120")
+    res = ci.plan(robot, ci.paper_target(), 2.0)
+    d = result_to_dict(res, wire=True)
+    assert "robot" not in d and d["clearance"] == {} and res.clearance.pending
+    assert d["clearance_recipe"] == {}  # no workspace given: no exact distances
+    full = dict(res.clearance)
+    d = result_to_dict(res, wire=True)
+    assert "clearance_recipe" not in d and d["clearance"] == full and "floor" in full
+    assert "robot" in result_to_dict(res)

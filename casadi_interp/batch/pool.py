@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import InputError
+from ..planning.outcome import remade_clearance_report
 from ..planning.planner import Planner
 from ..results.result import result_from_dict
 from ..robot.model import Robot
@@ -138,9 +139,13 @@ def plan_parallel(planner: Planner, jobs: list[Job], executor, workers, chunksiz
                 for index, d in rows:
                     j = by_index[index]
                     res = result_from_dict(d, robot)
+                    changes: dict[str, Any] = {}
                     if isinstance(j.target, Target):  # the caller's own object
-                        res = dataclasses.replace(res, target=j.target)
-                    yield index, res
+                        changes["target"] = j.target
+                    if "clearance_recipe" in d:  # unread in the worker: lazy here too
+                        changes["clearance"] = remade_clearance_report(
+                            robot, res.trajectory, d["clearance_recipe"])
+                    yield index, dataclasses.replace(res, **changes) if changes else res
             if pending:  # a worker died and broke the pool: a fresh pool for the rest
                 assert owned is not None  # chunks are re-queued only for a pool we own
                 restarts += 1

@@ -113,9 +113,7 @@ def plan_chunk(robot_d: Mapping, options: dict, jobs: list[tuple]) -> list[tuple
     for index, tgt, T, kw in jobs:
         target = tgt if isinstance(tgt, str) else target_from_wire(tgt)
         res = plan_one(planner, target, T, kw)
-        d = result_to_dict(res)
-        d.pop("robot")  # the caller has it
-        out.append((index, d))
+        out.append((index, result_to_dict(res, wire=True)))
     return out
 
 

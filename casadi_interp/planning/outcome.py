@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Mapping
 from typing import Any, Protocol
 
 import numpy as np
@@ -13,6 +14,7 @@ from ..check import verify
 from ..check.paths import PathViolation
 from ..check.workspace import dense_check, report
 from ..errors import InfeasibleError, PlanningError, UnreachableError
+from ..motion.segments import SegmentedTrajectory
 from ..motion.trajectory import Trajectory
 from ..results.result import AttemptRecord, LazyMapping, PlanResult
 from ..robot.ik import ik_solutions
@@ -157,20 +159,30 @@ def goal_collision(robot: Robot, case: Case, q_end: np.ndarray | None = None) ->
             f" apart (clearance {v.clearance:g} m)")
 
 
-def clearance_report(robot: Robot, traj: Trajectory, chk: verify.Check) -> dict[str, float]:
-    """The result's clearance report: the link axes on a 100 Hz grid (~1 ms), and the exact
-    capsule distances of the dense check where a workspace was given."""
+def clearance_report(robot: Robot, traj: Trajectory | SegmentedTrajectory,
+                     exact: Mapping[str, float]) -> dict[str, float]:  # fmt: skip
+    """The result's clearance report: the link axes on a 100 Hz grid (~1 ms), and ``exact``,
+    the exact capsule distances of the dense check where a workspace was given."""
     t, D = traj.dense_samples(5, 100.0, top=0)
     out = report(robot, t, D[0].T)
-    out.update(chk.clearance)
+    out.update(exact)
     return out
 
 
 def lazy_clearance_report(robot: Robot, traj: Trajectory, chk: verify.Check) -> LazyMapping:
     """:func:`clearance_report`, computed when the result's ``clearance`` is first read (the
     workspace's exact distances are already in ``chk``; the link axes' report costs about as
-    much as the dense check itself, and most callers never look at it)."""
-    return LazyMapping(lambda: clearance_report(robot, traj, chk))
+    much as the dense check itself, and most callers never look at it). Its recipe is those
+    distances: :func:`remade_clearance_report` makes the same report from it."""
+    return remade_clearance_report(robot, traj, dict(chk.clearance))
+
+
+def remade_clearance_report(robot: Robot, traj: Trajectory | SegmentedTrajectory,
+                            exact: Mapping[str, float]) -> LazyMapping:  # fmt: skip
+    """The lazy :func:`clearance_report` of ``traj`` with the dense check's exact distances
+    ``exact`` (its recipe: a batch's caller remakes a worker's report from it)."""
+    exact = dict(exact)
+    return LazyMapping(lambda: clearance_report(robot, traj, exact), recipe=exact)
 
 
 def replace(res: PlanResult, **changes) -> PlanResult:

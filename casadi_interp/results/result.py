@@ -27,13 +27,21 @@ from .summary import one_line, short, summary_text
 class LazyMapping(Mapping):
     """A read-only mapping that ``make()`` computes on first access, once (the clearance
     report of a result: who reads it pays for it, a plan that nobody asks does not). It
-    compares, prints, copies and pickles as the plain dict it stands for."""
+    compares, prints, copies and pickles as the plain dict it stands for. ``recipe``: plain
+    data from which whoever made it can make it again elsewhere (a batch worker sends it
+    instead of the mapping, :func:`~.serialize.result_to_dict` with ``wire``)."""
 
-    __slots__ = ("_data", "_make")
+    __slots__ = ("_data", "_make", "recipe")
 
-    def __init__(self, make: Callable[[], Mapping]):
+    def __init__(self, make: Callable[[], Mapping], recipe: Any = None):
         self._make: Callable[[], Mapping] | None = make
         self._data: Mapping | None = None
+        self.recipe = recipe
+
+    @property
+    def pending(self) -> bool:
+        """Not computed yet."""
+        return self._data is None
 
     def _get(self) -> Mapping:
         if self._data is None:

@@ -74,10 +74,13 @@ def robot_from_dict(d: dict) -> Robot:
                  collision_radii=tuple(d.get("collision_radii", ())))  # fmt: skip
 
 
-def result_to_dict(res: Any) -> dict:
+def result_to_dict(res: Any, wire: bool = False) -> dict:
     """The plain dict of a :class:`~casadi_interp.results.result.PlanResult` (whose save()
-    calls here, so the type is not imported)."""
-    return {
+    calls here, so the type is not imported). ``wire`` (a batch worker's answer): no robot
+    (the caller has it), and a clearance report nobody has read yet stays unread — its
+    ``recipe`` goes as ``clearance_recipe`` instead (the caller's result makes it lazily)."""
+    lazy = wire and getattr(res.clearance, "pending", False) and res.clearance.recipe is not None
+    d = {
         "schema": SCHEMA,
         "format_version": FORMAT_VERSION,
         "success": res.success,
@@ -101,7 +104,7 @@ def result_to_dict(res: Any) -> dict:
         "message": res.message,
         "dense_samples": res.dense_samples,
         "suggested_duration": res.suggested_duration,
-        "clearance": dict(res.clearance),
+        "clearance": {} if lazy else dict(res.clearance),
         "extras": dict(res.extras),
         "constraints": [c.to_dict() for c in res.constraints],
         "constraint_report": _plain(res.constraint_report),
@@ -111,8 +114,12 @@ def result_to_dict(res: Any) -> dict:
                         "q": res.trajectory.state(res.trajectory.duration)[0].tolist(),
                         "qd": (res.trajectory.state(res.trajectory.duration)[1].tolist()
                                if res.trajectory.order >= 2 else None)},
-        "robot": robot_to_dict(res.robot),
     }
+    if lazy:
+        d["clearance_recipe"] = res.clearance.recipe
+    if not wire:
+        d["robot"] = robot_to_dict(res.robot)
+    return d
 
 
 def _segments_to_list(traj) -> list[dict] | None:
