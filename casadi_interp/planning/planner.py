@@ -39,6 +39,7 @@ from ..solvers import check_solver
 from ..task.path_rows import pinned
 from ..task.target import JointTarget, Target, Waypoint, unreachable_reason
 from . import duration as _duration_search
+from . import redundancy
 from .attempt import (
     AUTO,
     SQP,
@@ -116,6 +117,7 @@ class Planner(AttemptLoop):
         t0 = time.perf_counter()
         if self.spec.formulation != "paper":
             self._build(stage1_spec(self.spec), SQP)
+            redundancy.prepare(self.robot)
         for a in self.attempts():
             if a.solver == SQP:
                 self._build(a.spec, a.solver, budget=a.budget)

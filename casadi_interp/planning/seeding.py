@@ -15,7 +15,7 @@ from ..results.result import AttemptRecord
 from ..robot.ik import ik_solutions, nearest_turn
 from ..solvers import SolveReport
 from ..task.target import Target
-from . import seed
+from . import redundancy, seed
 from .attempt import SQP, Built, Candidate, Case, loss_of, rng, with_report
 
 
@@ -53,6 +53,13 @@ class Seeders:
             case.stage1 = ([], 0.0, stage1, f"stage 1 stalled at loss {loss:.2e}")
         else:
             guesses = [seed.steer_controls(s.order, s.intervals, case.X0, end, case.T).ravel()]
+            if isinstance(case.target, Target) and redundancy.applies(
+                    self.robot, s, case.target, case.via):  # fmt: skip
+                best_end = redundancy.optimal_end(self.robot, s, case.X0, case.T,
+                                                  case.target, end)  # fmt: skip
+                if best_end is not None:  # first: the reach's optimum where no limit is active
+                    guesses.insert(0, seed.steer_controls(s.order, s.intervals, case.X0,
+                                                          best_end, case.T).ravel())  # fmt: skip
             ahead = end.copy()
             ahead[0] = nearest_turn(self.robot, end[0], turn_reference(case.X0, case.T))
             if np.any(ahead[0] != end[0]):
