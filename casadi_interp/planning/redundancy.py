@@ -36,6 +36,8 @@ from ..task.target import Target
 
 #: the goal's pose and twist to this (the reach's own target tolerance is far coarser)
 GOAL_TOL = 1e-9
+#: within this of a bound, Ipopt's answer is at it (its bound_relax_factor is 1e-8)
+BOUND_TOL = 1e-7
 #: Ipopt's iteration cap (it took 5–30 on witnessed Panda targets)
 MAX_ITER = 100
 
@@ -111,7 +113,7 @@ def optimal_end(robot: Robot, spec: ProblemSpec, X0: np.ndarray, T: float, targe
                 end: np.ndarray) -> np.ndarray | None:  # fmt: skip
     """The end state (order, m) minimising F on the goal's manifold within the position and
     velocity limits, from stage 1's ``end`` (order, m); None where Ipopt does not converge
-    to a point that meets the goal to :data:`GOAL_TOL` within the limits."""
+    to a point that meets the goal to :data:`GOAL_TOL` strictly inside the limits."""
     m, R = robot.dof, target.orientation
     if R is None:  # not a full pose (applies() says so)
         return None
@@ -132,7 +134,10 @@ def optimal_end(robot: Robot, spec: ProblemSpec, X0: np.ndarray, T: float, targe
     if not S.stats().get("success", False):
         return None
     z = np.asarray(sol["x"]).ravel()
-    if np.any(z < zlo) or np.any(z > zhi):
+    if np.any(z < zlo + BOUND_TOL) or np.any(z > zhi - BOUND_TOL):
+        # a limit binds: the reach's optimum has other rows active there, and from this end it
+        # settled in worse optima (Panda, 100 targets: objectives +4.4 % in sum), so stage 1's
+        # guess stays the only one
         return None
     # the goal met, judged by the robot's own FK (the rotation rows above vanish at a half
     # turn from R* too)
