@@ -87,7 +87,9 @@ def test_the_optimal_end_meets_the_goal_within_the_limits_and_lowers_f(panda):
     X0[0] = panda.home
     case = Case(X0, target, T, planner.spec)
     end = planner._stage1(case)[0]
-    best = redundancy.optimal_end(panda, planner.spec, X0, T, target, end)
+    best = redundancy.optimal_end(panda, planner.spec, X0, T, target, (), end)
+    assert redundancy.optimal_end(ci.load_robot("irb120"), planner.spec, X0[:, :6], T,
+                                  ci.paper_target(), (), end[:, :6]) is None  # fmt: skip
     assert best is not None and best.shape == end.shape
     q, qd = best[0], best[1]
     np.testing.assert_allclose(panda.fk(q), target.pose, atol=1e-9)

@@ -109,14 +109,15 @@ def _solver(robot: Robot) -> ca.Function:
     return S
 
 
-def optimal_end(robot: Robot, spec: ProblemSpec, X0: np.ndarray, T: float, target: Target,
+def optimal_end(robot: Robot, spec: ProblemSpec, X0: np.ndarray, T: float, target, via,
                 end: np.ndarray) -> np.ndarray | None:  # fmt: skip
     """The end state (order, m) minimising F on the goal's manifold within the position and
-    velocity limits, from stage 1's ``end`` (order, m); None where Ipopt does not converge
-    to a point that meets the goal to :data:`GOAL_TOL` strictly inside the limits."""
-    m, R = robot.dof, target.orientation
-    if R is None:  # not a full pose (applies() says so)
+    velocity limits, from stage 1's ``end`` (order, m); None where it does not apply
+    (:func:`applies`) or Ipopt does not converge to a point that meets the goal to
+    :data:`GOAL_TOL` strictly inside the limits."""
+    if not applies(robot, spec, target, via):
         return None
+    m, R = robot.dof, target.orientation
     S = _solver(robot)
     try:
         e_free, M = end_quadratic(spec, X0, T)

@@ -33,10 +33,11 @@ class Seeders:
     def _paper_seed(self, case: Case, best: Candidate | None):
         """Stage 1 of the IK-free seed: solve eq. (12) at the knots (the paper's method) and
         keep its end state (q_T, q̇_T), each joint at its nearest turn to the start, as the
-        joint-space goal of a minimum-jerk initial guess; from a moving start whose velocity
-        carries a joint nearer another turn (:func:`turn_reference`), the guess to that turn
-        follows (the IK seeds' reference: the turn behind needs a reversal the limits may
-        forbid). Computed once per plan call."""
+        joint-space goal of a minimum-jerk initial guess; on a redundant arm the guess to the
+        redundancy-resolved end state (:mod:`.redundancy`) goes first; from a moving start
+        whose velocity carries a joint nearer another turn (:func:`turn_reference`), the guess
+        to that turn follows (the IK seeds' reference: the turn behind needs a reversal the
+        limits may forbid). Computed once per plan call."""
         if case.stage1 is not None:
             guesses, _, _, why = case.stage1
             return guesses, 0.0, None, why
@@ -53,13 +54,11 @@ class Seeders:
             case.stage1 = ([], 0.0, stage1, f"stage 1 stalled at loss {loss:.2e}")
         else:
             guesses = [seed.steer_controls(s.order, s.intervals, case.X0, end, case.T).ravel()]
-            if isinstance(case.target, Target) and redundancy.applies(
-                    self.robot, s, case.target, case.via):  # fmt: skip
-                best_end = redundancy.optimal_end(self.robot, s, case.X0, case.T,
-                                                  case.target, end)  # fmt: skip
-                if best_end is not None:  # first: the reach's optimum where no limit is active
-                    guesses.insert(0, seed.steer_controls(s.order, s.intervals, case.X0,
-                                                          best_end, case.T).ravel())  # fmt: skip
+            best_end = redundancy.optimal_end(self.robot, s, case.X0, case.T, case.target,
+                                              case.via, end)  # fmt: skip
+            if best_end is not None:  # first: the reach's optimum where no limit is active
+                guesses.insert(0, seed.steer_controls(s.order, s.intervals, case.X0, best_end,
+                                                      case.T).ravel())  # fmt: skip
             ahead = end.copy()
             ahead[0] = nearest_turn(self.robot, end[0], turn_reference(case.X0, case.T))
             if np.any(ahead[0] != end[0]):
