@@ -12,8 +12,8 @@ state E = (q_T, q̇_T) that minimises that optimum's cost, a quadratic in E per 
 
 with e_free the free response's end and M = (C H⁻¹ Cᵀ)⁻¹ (H the objective's Hessian in one
 joint's controls, C their map to the end's (q, q̇); the end's q̈, q⃛ are free). Minimised
-subject to the goal's pose and twist and the position and velocity limits — 2m variables,
-12 equality rows — by Ipopt (exact Hessian), from stage 1's end. From that end state the
+subject to the goal's own rows (pose and twist) and the position and velocity limits — 2m
+variables, 12 equality rows — by Ipopt (exact Hessian), from stage 1's end. From that end state the
 reach took 91 iterations on 40 witnessed Panda targets where it took 811 from stage 1's
 (benchmarks' witnessed targets, seed 0; a local optimum each, not always the same one).
 """
@@ -32,6 +32,7 @@ from ..motion.integrator import time_maps
 from ..nlp.spec import ProblemSpec
 from ..robot.model import Robot
 from ..solvers.linear_rows import quadratic_objective
+from ..task.goal import GoalSpec, goal_params
 from ..task.target import Target
 
 #: the goal's pose and twist to this (the reach's own target tolerance is far coarser)
@@ -79,34 +80,34 @@ def end_quadratic(spec: ProblemSpec, X0: np.ndarray, T: float) -> tuple[np.ndarr
     return e_free, np.linalg.inv(C @ np.linalg.solve(H, C.T))
 
 
-def _solver(robot: Robot) -> ca.Function:
-    """Ipopt on min F(z) s.t. the goal rows = 0, z = [q; q̇] within bounds, per robot and
-    thread (an nlpsol's memory is its own): p = [position (3), vec(R*) (9, column-major),
-    twist (6), e_free (2m, by row), vec(M) (4)]. Ipopt, not the dense SQP: its ℓ1-merit line
-    search crawls along the curved manifold here as the reach does (20 of 40 Panda cases ran
-    to 40 iterations, ~3 ms each); Ipopt's filter took 4–10 ms to converge on each."""
+def _solver(robot: Robot) -> tuple[ca.Function, np.ndarray, np.ndarray]:
+    """(Ipopt on min F(z) s.t. the goal's own rows (:meth:`GoalSpec.rows
+    <casadi_interp.task.goal.GoalSpec.rows>` of an exact full pose and twist: position,
+    orientation, twist and the orientation-branch row), z = [q; q̇] within bounds; the rows'
+    lower and upper bounds), per robot and thread (an nlpsol's memory is its own):
+    p = [the goal's numbers (:func:`~casadi_interp.task.goal.goal_params`), e_free (2m, by
+    row), vec(M) (4)]. Ipopt, not the dense SQP: its ℓ1-merit line search crawls along the
+    curved manifold here as the reach does (20 of 40 Panda cases ran to 40 iterations, ~3 ms
+    each); Ipopt's filter took 4–10 ms to converge on each."""
     key = (robot.fingerprint, threading.get_ident())
     with _LOCK:
-        S = _SOLVERS.get(key)
-        if S is not None:
+        hit = _SOLVERS.get(key)
+        if hit is not None:
             _SOLVERS.move_to_end(key)
-            return S
+            return hit
     m = robot.dof
-    z, p = ca.SX.sym("z", 2 * m), ca.SX.sym("p", 18 + 2 * m + 4)
+    goal = GoalSpec("full", m)
+    z, p = ca.SX.sym("z", 2 * m), ca.SX.sym("p", goal.n_params + 2 * m + 4)
     q, qd = z[:m], z[m:]
-    Tf, tw = robot.symbolic.fk_twist(q, qd)
-    E = ca.mtimes(ca.reshape(p[3:12], 3, 3).T, Tf[:3, :3])  # R*ᵀ R: I at the goal
-    rows = ca.vertcat(Tf[:3, 3] - p[:3],
-                      0.5 * ca.vertcat(E[2, 1] - E[1, 2], E[0, 2] - E[2, 0], E[1, 0] - E[0, 1]),
-                      tw - p[12:18])  # fmt: skip
-    dq, dv = q - p[18:18 + m], qd - p[18 + m:18 + 2 * m]
-    M = p[18 + 2 * m:]
+    rows, lo, hi, _ = goal.rows(robot, q, qd, p[:goal.n_params])
+    a, b, M = p[goal.n_params:goal.n_params + m], p[goal.n_params + m:-4], p[-4:]
+    dq, dv = q - a, qd - b
     F = 0.5 * ca.sum1(M[0] * dq * dq + (M[1] + M[2]) * dq * dv + M[3] * dv * dv)
     S = ca.nlpsol("redundancy_end", "ipopt", {"x": z, "p": p, "f": F, "g": rows}, IPOPT)
     with _LOCK:
-        _SOLVERS[key] = S
+        _SOLVERS[key] = (S, lo, hi)
         evict_lru(_SOLVERS, 16)
-    return S
+    return S, lo, hi
 
 
 def optimal_end(robot: Robot, spec: ProblemSpec, X0: np.ndarray, T: float, target, via,
@@ -118,18 +119,17 @@ def optimal_end(robot: Robot, spec: ProblemSpec, X0: np.ndarray, T: float, targe
     if not applies(robot, spec, target, via):
         return None
     m, R = robot.dof, target.orientation
-    S = _solver(robot)
+    S, glo, ghi = _solver(robot)
     try:
         e_free, M = end_quadratic(spec, X0, T)
     except np.linalg.LinAlgError:  # a smoothness that leaves a control free: no such F
         return None
-    p = np.r_[target.position, R.T.ravel(), target.twist, e_free.ravel(),
-              M.T.ravel()]  # fmt: skip
+    p = np.r_[goal_params(target, m), e_free.ravel(), M.T.ravel()]
     lim = robot.limits
     zlo, zhi = np.r_[lim.q_min, -lim.v_max], np.r_[lim.q_max, lim.v_max]
     z0 = np.clip(np.r_[end[0], end[1]], zlo, zhi)
     try:
-        sol = S(x0=z0, p=p, lbx=zlo, ubx=zhi, lbg=0.0, ubg=0.0)
+        sol = S(x0=z0, p=p, lbx=zlo, ubx=zhi, lbg=glo, ubg=ghi)
     except RuntimeError:  # Ipopt's own failure: the stage-1 guess stands
         return None
     if not S.stats().get("success", False):
@@ -140,8 +140,7 @@ def optimal_end(robot: Robot, spec: ProblemSpec, X0: np.ndarray, T: float, targe
         # settled in worse optima (Panda, 100 targets: objectives +4.4 % in sum), so stage 1's
         # guess stays the only one
         return None
-    # the goal met, judged by the robot's own FK (the rotation rows above vanish at a half
-    # turn from R* too)
+    # the goal met, judged by the robot's own FK and twist
     q, qd = z[:m], z[m:]
     pose = robot.fk(q)
     err = np.r_[pose[:3, 3] - target.position, (pose[:3, :3] - R).ravel(),
