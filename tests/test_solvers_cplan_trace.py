@@ -135,6 +135,28 @@ def test_c_trace_equals_the_python_sqp_trace(irb120, fast_cache):  # noqa: F811
         assert code != 0 or rep.solved, name
 
 
+def test_the_near_enough_stall_stops_a_trial_at_the_same_iteration_in_c_and_python(
+        irb120, fast_cache):  # noqa: F811
+    """Stage 1's near-enough stall (``Options.f_stall_near``, the C's S1_F_STALL_NEAR): a trial
+    crawling at a loss <= STAGE1_STALLED stops where it fell by less than half over 3 steps —
+    after the same number of iterations in both, well before the 40 it ran to without the
+    rule, at the same loss to 1e-6 (axis 116, via pose 49 of the tasks' generator)."""
+    py = ci.Planner(irb120, solver="sqp")
+    for fam, s in (("axis", 116), ("via pose", 49)):
+        goal, kw = combined(irb120, fam, s)
+        case = task_case(py, goal, T, X0, **kw)
+        cp = native.compiled_planner(irb120, case.spec)
+        rows = cp.plan_p_trace(case.params(py._build(case.spec, "sqp")))[3]
+        c1 = [r for r in rows if r["stage"] == 1 and r["trial"] == 0]
+        b1 = py._build(stage1_spec(case.spec), "sqp")
+        p1 = b1.problem.parameters(case.X0, case.target, case.T, case.via)
+        tr: list = []
+        rep = b1.backend.solve(rules.perturbed_guess(0, b1.problem.n_x), p1, trace=tr)
+        assert "stalled" in rep.message and len(tr) == len(c1) < 20, (fam, len(tr), len(c1))
+        f_py, f_c = tr[-1].objective, c1[-1]["objective"]
+        assert f_py <= rules.STAGE1_STALLED and f_c == pytest.approx(f_py, rel=1e-6), fam
+
+
 def test_first_parting_names_the_iteration():
     """The helper finds the first differing iteration (an iterate, the row counts, the
     iteration count) rather than passing blindly."""
