@@ -174,7 +174,7 @@ def lazy_clearance_report(robot: Robot, traj: Trajectory, chk: verify.Check) -> 
     workspace's exact distances are already in ``chk``; the link axes' report costs about as
     much as the dense check itself, and most callers never look at it). Its recipe is those
     distances: :func:`remade_clearance_report` makes the same report from it."""
-    return remade_clearance_report(robot, traj, dict(chk.clearance))
+    return remade_clearance_report(robot, traj, chk.clearance)
 
 
 def remade_clearance_report(robot: Robot, traj: Trajectory | SegmentedTrajectory,
