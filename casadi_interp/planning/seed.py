@@ -46,15 +46,14 @@ def steer_controls(
     T while minimising Σ ∫ |q^(r)|² (r = jerk by default), from the KKT system of that QP."""
     n, k = order, intervals
     r = min(3, n) if r is None else r
-    G, Hx, W, Cx, K = _steer_system(n, k, r, duration / k)
-    m = start.shape[1]
-    U = np.zeros((k, m))
-    for j in range(m):
-        x0 = start[:, j]
-        g = G.T @ (W * (Hx @ x0))
-        rhs = np.r_[-g, end[:, j] - Cx @ x0]
-        U[:, j] = np.linalg.lstsq(K, rhs, rcond=None)[0][:k]
-    return U
+    Gx, Cx, K, P = _steer_system(n, k, r, duration / k)
+    # every joint at once: the KKT system's right-hand sides as columns, one step of
+    # iterative refinement (the pseudo-inverse alone lost ~30x in the end state's accuracy
+    # against lstsq at k = 24, T = 7 s; 4e-12 -> 1e-13)
+    rhs = np.vstack([-(Gx @ start), end - Cx @ start])
+    x = P @ rhs
+    x += P @ (rhs - K @ x)
+    return x[:k]
 
 
 @lru_cache(maxsize=64)
@@ -62,7 +61,8 @@ def _steer_system(n: int, k: int, r: int, dt: float) -> tuple[np.ndarray, ...]:
     """The minimum-∫|q^(r)|² steering's structure for one (order, intervals, r, dt), read-only:
     the r-th derivative at the Gauss–Legendre nodes of every interval as G u + Hx x0 with the
     weights W, the end state's map Cx of x0, and the KKT matrix K (the end state's map of u
-    below the weighted quadratic)."""
+    below the weighted quadratic); returned: (Gᵀ W Hx, Cx, K, K's pseudo-inverse: the
+    minimum-norm least-squares solution, as ``lstsq`` gives it)."""
     A, B = taylor_matrices(n, dt)
     A, B = A[:n], B[:n]
     # state at knot i: Sx[i] @ x0 + Su[i] @ u  (per joint, u = (k,))
@@ -89,7 +89,7 @@ def _steer_system(n: int, k: int, r: int, dt: float) -> tuple[np.ndarray, ...]:
     H = G.T @ (W[:, None] * G) + STEER_REG * np.eye(k)
     C, Cx = Su[k], Sx[k]
     K = np.block([[H, C.T], [C, np.zeros((n, n))]])
-    out = (G, Hx, W, Cx, K)
+    out = (G.T @ (W[:, None] * Hx), Cx, K, np.linalg.pinv(K))
     for a in out:
         a.setflags(write=False)
     return out
