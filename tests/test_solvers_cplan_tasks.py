@@ -143,9 +143,16 @@ static int bad(const double *p, int nullwork) {
 }
 int main(void) {
     double p[CI_PLAN_NP], U[NU]; int i; void *w = malloc(ci_plan_work_size());
+    double E[CI_PLAN_ORDER * CI_PLAN_DOF], V[NU];
     int code = ci_plan_p(P0, U, 0, w);
     printf("plan %d\n", code);
     for (i = 0; i < NU; i++) printf("u %.17g\n", U[i]);
+    /* the same plan in two halves: stage 1's end state, then the reach steered to it */
+    printf("stage1 %d\n", ci_plan_p_stage1(P0, E, V, 0, w));
+    printf("from_end %d\n", ci_plan_p_from_end(P0, E, V, 0, w, 0));
+    for (i = 0; i < NU; i++) printf("v %.17g\n", V[i]);
+    E[1] = NAN; printf("end_nan %d\n", ci_plan_p_from_end(P0, E, V, 0, w, 0));
+    printf("end_null %d\n", ci_plan_p_from_end(P0, 0, V, 0, w, 0));
     memcpy(p, P0, sizeof p); p[CI_PLAN_P_GOAL + 1] = NAN; printf("nan_goal %d\n", bad(p, 0));
     memcpy(p, P0, sizeof p); p[CI_PLAN_NP - 2] = NAN; printf("nan_late %d\n", bad(p, 0));
     memcpy(p, P0, sizeof p); p[CI_PLAN_P_T] = 0.0; printf("t_zero %d\n", bad(p, 0));
@@ -165,7 +172,9 @@ def test_strict_c99_sanitizers_and_bad_parameters(irb120, py, fast_cache, tmp_pa
     """A task build (via-point, obstacle, path rows: group F): -std=c99 -Wall -Wextra -Werror
     -pedantic under -fsanitize=address,undefined, no report; ci_plan_p's plan equals the
     ctypes one; NaN anywhere in p, T <= 0 or infinite, a via time at T, a start outside the
-    limits and NULL pointers return CI_PLAN_BAD_INPUT (1) with the controls untouched."""
+    limits and NULL pointers return CI_PLAN_BAD_INPUT (1) with the controls untouched;
+    ci_plan_p_stage1 then ci_plan_p_from_end (stage 1's end state) make ci_plan_p's plan bit
+    for bit, and a NaN or NULL end state is bad input too."""
     case = _case(py, irb120, "F", SEEDS["F"][0])
     cp = native.compiled_planner(irb120, case.spec)
     p = case.params(py._build(case.spec, "sqp"))
@@ -186,12 +195,15 @@ def test_strict_c99_sanitizers_and_bad_parameters(irb120, py, fast_cache, tmp_pa
     r = subprocess.run(["./drv"], cwd=tmp_path, capture_output=True, text=True, timeout=600)
     assert r.returncode == 0 and not r.stderr, r.stderr[-3000:]
     lines = [ln.split() for ln in r.stdout.splitlines()]
-    out = {ln[0]: int(ln[1]) for ln in lines if ln[0] != "u"}
+    out = {ln[0]: int(ln[1]) for ln in lines if ln[0] not in ("u", "v")}
     Uc = np.array([float(ln[1]) for ln in lines if ln[0] == "u"]).reshape(U.shape)
+    Vc = np.array([float(ln[1]) for ln in lines if ln[0] == "v"]).reshape(U.shape)
     assert out["plan"] == code
     np.testing.assert_array_equal(Uc, U)
+    assert out["stage1"] == 0 and out["from_end"] == code  # the split: the same plan
+    np.testing.assert_array_equal(Vc, U)
     for key in ("nan_goal", "nan_late", "t_zero", "t_negative", "t_inf", "via_late",
-                "start_outside", "null_work", "null_p"):  # fmt: skip
+                "start_outside", "null_work", "null_p", "end_nan", "end_null"):  # fmt: skip
         assert out[key] == 1, key
 
 

@@ -19,6 +19,7 @@ import casadi_interp as ci
 from casadi_interp import codegen
 from casadi_interp.codegen.cplan import reference_plan
 from casadi_interp.compiled import cache as disk_cache
+from casadi_interp.nlp.problem import Problem
 from casadi_interp.nlp.spec import ProblemSpec
 from casadi_interp.solvers import native
 from casadi_interp.solvers.cplan_ctypes import CPlanner
@@ -253,7 +254,6 @@ def test_the_c_dense_check_judges_as_verify_check(cplanner, irb120, scale, durat
     worst is one of verify.check's, at its time), the same target verdict."""
     from casadi_interp.check import verify
     from casadi_interp.motion.trajectory import Trajectory
-    from casadi_interp.nlp.problem import Problem
 
     target, X0 = ci.paper_target(), np.zeros((4, 6))
     res = ci.plan(irb120, target, T, q0=np.zeros(6), solver="sqp")
@@ -296,3 +296,26 @@ def test_codegen_plans_are_judged_by_the_c_check_unless_workspace(cplanner, irb1
     floor = ci.plan(irb120, ci.paper_target(), T, q0=np.zeros(6), codegen=True, floor=True,
                     raise_on_failure=False)  # fmt: skip
     assert calls and floor.attempts[0].solver == "c"
+
+
+@pytest.mark.parametrize("seed", [2, 4])
+def test_codegen_on_a_redundant_arm_steers_the_c_reach_as_in_memory(cache, seed):
+    """Panda (7 joints), a full pose from rest: with codegen=True the C planner's reach is
+    steered to the redundancy-resolved end state (C's stage 1, the resolved end, C's reach),
+    as the in-memory planner's first guess is: the C plan is the result, with the in-memory
+    controls to 1e-8. Seed 4: steered to stage 1's own end instead (ci_plan_p), the C reach
+    crawls along the self-motion to its iteration limit."""
+    panda = ci.load_robot("panda")
+    q = np.random.default_rng(seed).uniform(0.7 * panda.q_min, 0.7 * panda.q_max)
+    target = ci.Target.from_pose(panda.fk(q))
+    res = ci.plan(panda, target, T, codegen=True)
+    mem = ci.plan(panda, target, T)
+    assert res.success and res.winner == "c/paper-seeded" and res.attempts[0].solver == "c"
+    assert mem.winner == "reach/paper-seeded"
+    assert np.abs(res.controls - mem.controls).max() <= 1e-8 * (1 + np.abs(mem.controls).max())
+    if seed == 4:
+        X0 = np.zeros((4, 7))
+        X0[0] = panda.home
+        p = Problem(panda, ProblemSpec()).parameters(X0, target, T)
+        code, _, _ = native.compiled_planner(panda, ProblemSpec()).plan_p(p)
+        assert code == 2  # CI_PLAN_ITERATION_LIMIT

@@ -26,6 +26,7 @@ from ..solvers import Backend, SolveReport, make_backend, native
 from ..task.path_rows import PathSpec
 from ..task.target import JointTarget, Target, Waypoint
 from ..task.task import CollisionSpec
+from . import redundancy
 
 AUTO, SQP = "auto", "sqp"
 C = "c"  # the generated C planner run in this process (codegen=True)
@@ -205,7 +206,10 @@ def compiled_candidate(robot: Robot, built: Built, case: Case) -> Candidate | No
     # the NLP's graph) decides a plan without workspace or path constraints; with them (exact
     # distances, path rows) verify.check decides, and the C's check would only repeat part
     own_check = case.collision is None and case.paths is None
-    code, U, info = planner.plan_p(p, dense_check=own_check)
+    if redundancy.applies(robot, case.spec, case.target, case.via):
+        code, U, info = _redundant_plan(robot, planner, case, p, own_check)
+    else:
+        code, U, info = planner.plan_p(p, dense_check=own_check)
     if code == 1:  # the C's own input check (e.g. a start outside the limits): Python decides
         return None
     rep = SolveReport(U, native.STATUS.get(code, f"code {code}"), code == 0,
@@ -220,6 +224,22 @@ def compiled_candidate(robot: Robot, built: Built, case: Case) -> Candidate | No
     chk = verify.goals_only(traj, robot, case.target, ratios, info["dense_samples"],
                             via=case.via)  # fmt: skip
     return Candidate(att, rep, traj, chk, loss_of(built, rep.x, p), info["objective"])
+
+
+def _redundant_plan(robot: Robot, planner, case: Case, p: np.ndarray, own_check: bool):
+    """The C planner's plan_p on an arm with a redundant end state, steered as in memory: C's
+    stage 1, then the redundancy-resolved end state (:func:`.redundancy.optimal_end`, where
+    it exists) as the reach's goal, then C's reach from it (stage 1's end where it does
+    not): the plan the Python planner's first guess makes. (code, controls, info)."""
+    code, end, U, info = planner.stage1_p(p)
+    if code != 0:  # stalled (or bad input): as plan_p reports it
+        return code, U, info
+    best = redundancy.optimal_end(robot, case.spec, case.X0, case.T, case.target, case.via,
+                                  end)  # fmt: skip
+    code, U, reach = planner.plan_p_from_end(p, end if best is None else best,
+                                             dense_check=own_check)  # fmt: skip
+    stage1 = {q: info[q] for q in ("stage1_iterations", "stage1_trials", "stage1_loss")}
+    return code, U, {**reach, **stage1, "iterations": info["iterations"] + reach["iterations"]}
 
 
 def loss_of(built: Built, x: np.ndarray, p: np.ndarray) -> float:

@@ -63,6 +63,14 @@ def bind(lib: ctypes.CDLL) -> None:
     f.restype = ctypes.c_int
     f.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.POINTER(CInfo), ctypes.c_void_p,
                   ctypes.c_void_p, ctypes.c_int]  # fmt: skip
+    f = lib.ci_plan_p_stage1
+    f.restype = ctypes.c_int
+    f.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p, ctypes.POINTER(CInfo),
+                  ctypes.c_void_p]  # fmt: skip
+    f = lib.ci_plan_p_from_end
+    f.restype = ctypes.c_int
+    f.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p, ctypes.POINTER(CInfo),
+                  ctypes.c_void_p, ctypes.c_int]  # fmt: skip
     f = lib.ci_plan_check_p
     f.restype = ctypes.c_int
     f.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.POINTER(CInfo), ctypes.c_void_p]
@@ -89,6 +97,30 @@ def call_p(lib, p, k: int, m: int, work, dense_check: bool = True
     info = CInfo()
     code = lib.ci_plan_p_ex(P.ctypes.data, U.ctypes.data, ctypes.byref(info), work, None,
                             0 if dense_check else NO_DENSE_CHECK)  # fmt: skip
+    return code, U, {n: getattr(info, n) for n, _ in INFO_FIELDS}
+
+
+def call_stage1(lib, p, n: int, k: int, m: int, work) -> tuple[int, np.ndarray, np.ndarray, dict]:
+    """``ci_plan_p_stage1``: stage 1 alone, (code, end state (n, m), controls (k, m), info)."""
+    P = np.ascontiguousarray(p, float)
+    E, U = np.zeros((n, m)), np.zeros((k, m))
+    info = CInfo()
+    code = lib.ci_plan_p_stage1(P.ctypes.data, E.ctypes.data, U.ctypes.data, ctypes.byref(info),
+                                work)  # fmt: skip
+    return code, E, U, {n: getattr(info, n) for n, _ in INFO_FIELDS}
+
+
+def call_from_end(lib, p, end, k: int, m: int, work, dense_check: bool = True
+                  ) -> tuple[int, np.ndarray, dict]:  # fmt: skip
+    """``ci_plan_p_from_end``: the reach from the steer to ``end`` (n, m), (code, controls
+    (k, m), info); ``dense_check`` as :func:`call_p`."""
+    P = np.ascontiguousarray(p, float)
+    E = np.ascontiguousarray(end, float)
+    U = np.zeros((k, m))
+    info = CInfo()
+    code = lib.ci_plan_p_from_end(P.ctypes.data, E.ctypes.data, U.ctypes.data,
+                                  ctypes.byref(info), work,
+                                  0 if dense_check else NO_DENSE_CHECK)  # fmt: skip
     return code, U, {n: getattr(info, n) for n, _ in INFO_FIELDS}
 
 

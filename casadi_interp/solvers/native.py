@@ -233,10 +233,9 @@ class CompiledPlanner:
         self._local = threading.local()
 
     def _work(self):
-        w = getattr(self._local, "work", None)
-        if w is None:
-            w = self._local.work = (ctypes.c_double * self._words)()
-        return w
+        if getattr(self._local, "work", None) is None:
+            self._local.work = (ctypes.c_double * self._words)()
+        return self._local.work
 
     def plan(self, target, start, duration: float) -> tuple[int, np.ndarray, dict]:
         """(return code (:data:`.cplan_ctypes.CODES`), controls (k, m), info) for a full Target (a
@@ -265,19 +264,26 @@ class CompiledPlanner:
         ``dense_check=False``: the C skips its dense check (the caller runs verify.check)."""
         return call_p(self.lib, p, self.k, self.m, ctypes.addressof(self._work()), dense_check)
 
+    def stage1_p(self, p: np.ndarray) -> tuple[int, np.ndarray, np.ndarray, dict]:
+        """:meth:`plan_p`'s stage 1 alone: (code, end state (n, m), controls (k, m), info)."""
+        return cc.call_stage1(self.lib, p, self.n, self.k, self.m, ctypes.addressof(self._work()))
+
+    def plan_p_from_end(self, p, end, dense_check: bool = True) -> tuple[int, np.ndarray, dict]:
+        """:meth:`plan_p` with the reach steered to ``end`` (n, m), not to stage 1's end."""
+        return cc.call_from_end(self.lib, p, end, self.k, self.m, ctypes.addressof(self._work()),
+                                dense_check)  # fmt: skip
+
     def check_p(self, p: np.ndarray, controls: np.ndarray) -> tuple[int, dict]:
         """(return code, info) of ``ci_plan_check_p``: the C's dense check of ``controls``
         (k, m) for the NLP's parameters p (limits on the dense grid by its own Newton–Euler,
         the goals; not the path constraints)."""
         return cc.call_check_p(self.lib, p, controls, ctypes.addressof(self._work()))
 
-    def torques(self, q, qd, qdd) -> np.ndarray:
-        """``ci_plan_torques``: the dense check's own inverse dynamics at one state."""
+    def torques(self, q, qd, qdd) -> np.ndarray:  # the dense check's own inverse dynamics
         return cc.call_torques(self.lib, q, qd, qdd)
 
     def plan_p_trace(self, p: np.ndarray, capacity: int = 1000):
-        """:meth:`plan_p` with the iterate trace of both stages (``ci_plan_p_trace``):
-        (code, controls, info, rows; :func:`.cplan_ctypes.call_p_trace`)."""
+        """:meth:`plan_p` with both stages' iterate trace: :func:`.cplan_ctypes.call_p_trace`."""
         return call_p_trace(self.lib, p, self.k, self.m, ctypes.addressof(self._work()),
                             capacity)  # fmt: skip
 
