@@ -47,9 +47,9 @@ def steer_controls(
     n, k = order, intervals
     r = min(3, n) if r is None else r
     Gx, Cx, K, P = _steer_system(n, k, r, duration / k)
-    # every joint at once: the KKT system's right-hand sides as columns, one step of
-    # iterative refinement (the pseudo-inverse alone lost ~30x in the end state's accuracy
-    # against lstsq at k = 24, T = 7 s; 4e-12 -> 1e-13)
+    # every joint at once: the KKT system's right-hand sides as columns, and one step of
+    # iterative refinement (random starts and ends at k = 24, T = 7 s: the end state's error
+    # 3.9e-12 by the pseudo-inverse alone, 1.3e-13 by one lstsq per joint, 2.0e-14 refined)
     rhs = np.vstack([-(Gx @ start), end - Cx @ start])
     x = P @ rhs
     x += P @ (rhs - K @ x)
