@@ -46,14 +46,15 @@ def steer_controls(
     T while minimising Σ ∫ |q^(r)|² (r = jerk by default), from the KKT system of that QP."""
     n, k = order, intervals
     r = min(3, n) if r is None else r
-    Gx, Cx, K, P = _steer_system(n, k, r, duration / k)
-    # every joint at once: the KKT system's right-hand sides as columns, and one step of
-    # iterative refinement (random starts and ends at k = 24, T = 7 s: the end state's error
-    # 3.9e-12 by the pseudo-inverse alone, 1.3e-13 by one lstsq per joint, 2.0e-14 refined)
+    Gx, Cx, K = _steer_system(n, k, r, duration / k)
+    # every joint at once, the KKT system's right-hand sides as columns: by LU with partial
+    # pivoting as the C planner's steer (the pseudo-inverse instead moved 3 of 3,178 seeds of
+    # benchmarks/bench_cplan.py --families beyond 1e-8 of the C's controls), least squares
+    # where K is singular (fewer intervals than the order)
     rhs = np.vstack([-(Gx @ start), end - Cx @ start])
-    x = P @ rhs
-    x += P @ (rhs - K @ x)
-    return x[:k]
+    if k < n:
+        return np.linalg.lstsq(K, rhs, rcond=None)[0][:k]
+    return np.linalg.solve(K, rhs)[:k]
 
 
 @lru_cache(maxsize=64)
@@ -61,8 +62,7 @@ def _steer_system(n: int, k: int, r: int, dt: float) -> tuple[np.ndarray, ...]:
     """The minimum-∫|q^(r)|² steering's structure for one (order, intervals, r, dt), read-only:
     the r-th derivative at the Gauss–Legendre nodes of every interval as G u + Hx x0 with the
     weights W, the end state's map Cx of x0, and the KKT matrix K (the end state's map of u
-    below the weighted quadratic); returned: (Gᵀ W Hx, Cx, K, K's pseudo-inverse: the
-    minimum-norm least-squares solution, as ``lstsq`` gives it)."""
+    below the weighted quadratic); returned: (Gᵀ W Hx, Cx, K)."""
     A, B = taylor_matrices(n, dt)
     A, B = A[:n], B[:n]
     # state at knot i: Sx[i] @ x0 + Su[i] @ u  (per joint, u = (k,))
@@ -89,7 +89,7 @@ def _steer_system(n: int, k: int, r: int, dt: float) -> tuple[np.ndarray, ...]:
     H = G.T @ (W[:, None] * G) + STEER_REG * np.eye(k)
     C, Cx = Su[k], Sx[k]
     K = np.block([[H, C.T], [C, np.zeros((n, n))]])
-    out = (G.T @ (W[:, None] * Hx), Cx, K, np.linalg.pinv(K))
+    out = (G.T @ (W[:, None] * Hx), Cx, K)
     for a in out:
         a.setflags(write=False)
     return out
