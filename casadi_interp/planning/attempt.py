@@ -226,7 +226,8 @@ def compiled_candidate(robot: Robot, built: Built, case: Case) -> Candidate | No
     return Candidate(att, rep, traj, chk, loss_of(built, rep.x, p), info["objective"])
 
 
-def _redundant_plan(robot: Robot, planner, case: Case, p: np.ndarray, own_check: bool):
+def _redundant_plan(robot: Robot, planner: native.CompiledPlanner, case: Case, p: np.ndarray,
+                    own_check: bool) -> tuple[int, np.ndarray, dict]:
     """The C planner's plan_p on an arm with a redundant end state, steered as in memory: C's
     stage 1, then the redundancy-resolved end state (:func:`.redundancy.optimal_end`, where
     it exists) as the reach's goal, then C's reach from it (stage 1's end where it does
