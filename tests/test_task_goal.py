@@ -237,7 +237,12 @@ def test_goal_errors_axis_and_joint(irb):
         (GoalSpec("full", 5), 5, "fixes 6 pose components but the robot has 5 joints; free some:"
                                  " give axis="),
         (GoalSpec("axis", 4), 4, "fixes 5 pose components.*give the position only"),
-        (GoalSpec("position", 2), 2, "the position alone needs 3 joints"),
+        (GoalSpec("position", 2), 2, "the position alone needs 3 joints: give a joint target"
+                                     r" \(JointTarget\(q\), 2 values\)"),
+        (GoalSpec("full", 4), 4, "robot has 4 joints; free some: give the position only"
+                                 r" \(3 constraints\)$"),
+        (GoalSpec("full", 2), 2, "robot has 2 joints; free some: even the position alone"),
+        (GoalSpec("axis", 2), 2, "fixes 5 pose components.*give a joint target"),
         (GoalSpec("position", 3, angular=True), 3, "fixes 6 twist components but the robot has 3"
                                                    " joints; set angular_velocity=None"),
     ],
