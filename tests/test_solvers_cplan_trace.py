@@ -183,3 +183,35 @@ def test_first_parting_names_the_iteration():
     assert first_parting(low, half, 1e-10, 1e-12, settled=1e-15) is None
     assert first_parting(low, [half[0] | {"x": np.ones(2)}], 1e-10, 1e-12,
                          settled=1e-15)[0] == 1  # fmt: skip
+
+
+def test_the_second_order_correction_is_the_same_in_c_and_python(fast_cache):  # noqa: F811
+    """The reach's second-order correction (``sqp_core.Options.soc``, the C's S2_SOC): on a
+    Panda target whose reach crawled at α ≈ 1/64 to the iteration limit without it (home start,
+    seed 4 of test_solvers_native's generator), C and Python take the same arcs: the same
+    iterations, rows and step lengths, iterates to 1e-10; without it Python runs to max_iter."""
+    import dataclasses
+
+    panda = ci.load_robot("panda")
+    q = np.random.default_rng(4).uniform(0.7 * panda.q_min, 0.7 * panda.q_max)
+    X0p = np.zeros((4, 7))
+    X0p[0] = panda.home
+    py = ci.Planner(panda, solver="sqp")
+    case = task_case(py, ci.Target.from_pose(panda.fk(q)), T, X0p)
+    built = py._build(case.spec, "sqp")
+    assert built.backend.opts.soc
+    code, U, _, rows = native.compiled_planner(panda, case.spec).plan_p_trace(
+        case.params(built))  # fmt: skip
+    c2 = [r for r in rows if r["stage"] == 2]
+    tr: list = []
+    rep = built.backend.solve(c2[0]["x"], case.params(built), trace=tr)
+    assert code == 0 and rep.solved
+    assert first_parting(tr, c2, X_TOL, F_TOL) is None
+    assert np.abs(U.ravel() - rep.x).max() / (1 + np.abs(rep.x).max()) <= X_TOL
+    opts = built.backend.opts
+    built.backend.opts = dataclasses.replace(opts, soc=False)
+    try:
+        without = built.backend.solve(c2[0]["x"], case.params(built))
+    finally:
+        built.backend.opts = opts
+    assert without.iterations >= 3 * rep.iterations, (without.iterations, rep.iterations)

@@ -304,7 +304,8 @@ def test_codegen_on_a_redundant_arm_steers_the_c_reach_as_in_memory(cache, seed)
     steered to the redundancy-resolved end state (C's stage 1, the resolved end, C's reach),
     as the in-memory planner's first guess is: the C plan is the result, with the in-memory
     controls to 1e-8. Seed 4: steered to stage 1's own end instead (ci_plan_p), the C reach
-    crawls along the self-motion to its iteration limit."""
+    crawled along the self-motion to its iteration limit until the reach's second-order
+    correction (sqp_core.Options.soc; test_solvers_cplan_trace): now it plans there too."""
     panda = ci.load_robot("panda")
     q = np.random.default_rng(seed).uniform(0.7 * panda.q_min, 0.7 * panda.q_max)
     target = ci.Target.from_pose(panda.fk(q))
@@ -318,4 +319,4 @@ def test_codegen_on_a_redundant_arm_steers_the_c_reach_as_in_memory(cache, seed)
         X0[0] = panda.home
         p = Problem(panda, ProblemSpec()).parameters(X0, target, T)
         code, _, _ = native.compiled_planner(panda, ProblemSpec()).plan_p(p)
-        assert code == 2  # CI_PLAN_ITERATION_LIMIT
+        assert code == 0  # CI_PLAN_OK (CI_PLAN_ITERATION_LIMIT without the correction)

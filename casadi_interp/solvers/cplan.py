@@ -157,6 +157,7 @@ def _options(bes) -> list[str]:
                 f"#define {tag}_F_STALL {_c(o.f_stall)}",
                 f"#define {tag}_F_STALL_NEAR {_c(o.f_stall_near)}",
                 f"#define {tag}_NEAR_F {_c(o.near_f)}",
+                f"#define {tag}_SOC {int(bool(o.soc))}",
                 f"#define {tag}_NEWTON_FEAS {_c(o.newton_feas if o.curvature else 0.0)}"]
     out += [f"#define NRHO {len(curvature.RHO_STEPS)}",
             _arr("RHO_STEPS", curvature.RHO_STEPS, "[NRHO]")]  # fmt: skip

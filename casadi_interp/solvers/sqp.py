@@ -68,6 +68,7 @@ class SqpBackend:
         self.opts.curvature = s.formulation != "paper"
         if self.opts.curvature:
             self.opts.newton_feas = 1e-4
+            self.opts.soc = True  # the reach's second-order correction (sqp_core.Options.soc)
         if s.formulation == "paper":
             self.opts.tol_f = 1e-24
             # Gauss–Newton on eq. (12) converges in ~10–20 iterations when it converges at

@@ -76,6 +76,10 @@ class Options:
     #: (None: at 1). Stage 1 bounds each joint's change of q(T) (``rules.stage1_step``)
     step_map: np.ndarray | None = None
     step_max: np.ndarray | None = None
+    #: second-order correction where the full step is rejected (Nocedal & Wright §18.3): the QP
+    #: re-linearised at x + d gives d_s, the search runs on x + α d + α² (d_s − d) from α = 1 (a
+    #: Panda reach's goal rows bend along its long steps: it crawled at α ≈ 1/64 to max_iter)
+    soc: bool = False
 
 
 @dataclass(frozen=True)
@@ -232,14 +236,23 @@ def solve(evaluate, x0, lo, hi, opts: Options | None = None,
             ratio = float((np.abs(o.step_map @ d) / o.step_max).max())
             if ratio > 1.0:
                 alpha = 1.0 / ratio
+        soc, arc = o.soc and alpha == 1.0 and not elastic_step, None  # arc: d_s − d
         for _ in range(o.max_backtracks):
-            xt = x + alpha * d
+            xt = x + alpha * d if arc is None else x + alpha * d + alpha * alpha * arc
             ft, _, _, gt, _, _ = evaluate(xt, jac=False)
             vt = violation(gt, lo, hi)
             phit = ft + mu * float(vt.sum())
             if math.isfinite(phit) and phit <= phi + o.armijo * alpha * min(dphi, 0.0):
                 accepted = True
                 break
+            if soc:  # the full step rejected: correct it, and search along the arc from α = 1
+                soc = False
+                Jd = J @ d
+                ds, _, fs = _qp(H, grad, J[keep], (lo - gt + Jd)[keep], (hi - gt + Jd)[keep],
+                                sense[keep], QP_PRIMAL_TOL)  # fmt: skip
+                if fs in (1, 2):
+                    arc = ds - d
+                    continue
             alpha *= 0.5
         if not accepted:
             if vmax <= o.tol_feas and step <= o.tiny_step * (
