@@ -224,10 +224,10 @@ def check_counts(spec: GoalSpec, dof: int, what: str) -> None:
         return
     if pose > dof:
         # only the goals that fit this many joints: axis= (5 rows), the position (3), q
-        fits = [w for rows, w in ((5, "give axis= (5 constraints)"),
-                                  (3, "give the position only (3 constraints)")) if rows <= dof
+        fits = [w for rows, w in ((5, "axis= (5 constraints)"),
+                                  (3, "the position only (3 constraints)")) if rows <= dof
                 and rows < pose]  # fmt: skip
-        free = " or ".join(fits) if fits else (
+        free = "give " + " or ".join(fits) if fits else (
             f"even the position alone needs 3 joints: give a joint target"
             f" (JointTarget(q), {dof} values)")  # fmt: skip
         raise TargetError(f"{what}: a {spec.kind} target fixes {pose} pose components but the"
