@@ -63,7 +63,7 @@ def ik_solutions(robot, target, rng=None, restarts: int = 64, iters: int = 150, 
             return e, np.linalg.norm(e[:, :3], axis=1)
         if kind == "axis":
             z = Re @ target.tool_axis
-            e[:, 3:] = np.cross(z, target.axis)
+            e[:, 3:] = _cross(z, np.asarray(target.axis, float))
             return e, np.linalg.norm(e[:, :3], axis=1) + np.linalg.norm(z - target.axis, axis=1)
         M = Re @ Rt.T
         e[:, 3:] = -0.5 * np.stack([M[:, 2, 1] - M[:, 1, 2], M[:, 0, 2] - M[:, 2, 0],
@@ -147,10 +147,18 @@ def flange_jacobian_np(robot, Q: np.ndarray):
     axes = np.einsum("nkij,kj->nki", R, np.array([j.axis for j in robot.joints]))
     J = np.zeros((len(Re), 6, robot.dof))
     rev = np.array([j.kind == "revolute" for j in robot.joints])
-    lever = np.cross(axes, pe[:, None, :] - p)
+    lever = _cross(axes, pe[:, None, :] - p)
     J[:, :3, :] = np.transpose(np.where(rev[None, :, None], lever, axes), (0, 2, 1))
     J[:, 3:, :] = np.transpose(np.where(rev[None, :, None], axes, 0.0), (0, 2, 1))
     return Re, pe, J
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a × b over the last axis: np.cross's products and differences, bit for bit, without
+    its axis moves (~50 µs a call, a quarter of the IK's Jacobian)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
 
 
 def nearest_turn(robot, q, q_ref):
